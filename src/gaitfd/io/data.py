@@ -1,0 +1,53 @@
+"""In-memory trial data, as the readers return it (SI units, OpenSim ground frame: x forward,
+y up, z to the subject's right)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class MarkerData:
+    """Marker trajectories.
+
+    time (n,) s; names (nm,); xyz (n, nm, 3) m, NaN where a marker is missing; rate_hz; source file.
+    """
+
+    time: np.ndarray
+    names: tuple[str, ...]
+    xyz: np.ndarray
+    rate_hz: float
+    source: Path | None = None
+
+    def index(self, name: str) -> int:
+        return self.names.index(name)
+
+    def marker(self, name: str) -> np.ndarray:
+        """(n, 3) trajectory of one marker, m."""
+        return self.xyz[:, self.names.index(name), :]
+
+
+@dataclass(frozen=True)
+class FootWrench:
+    """Measured ground reaction on one foot, in the ground frame.
+
+    force (n, 3) N acting on the foot; point (n, 3) m (centre of pressure / point of application);
+    torque (n, 3) N·m, the free moment about ``point``.
+    """
+
+    force: np.ndarray
+    point: np.ndarray
+    torque: np.ndarray
+
+
+@dataclass(frozen=True)
+class ForceData:
+    """Ground reactions per foot: feet = {"r": FootWrench, "l": FootWrench}; time (n,) s."""
+
+    time: np.ndarray
+    feet: dict[str, FootWrench] = field(default_factory=dict)
+    rate_hz: float = 0.0
+    source: Path | None = None
