@@ -9,7 +9,6 @@ not convert (``StoTable.in_degrees`` tells whether angles are in degrees).
 from __future__ import annotations
 
 import io
-import math
 import os
 import warnings
 from collections.abc import Sequence
@@ -48,6 +47,23 @@ def read_text_file(path: str | os.PathLike, kind: str = "text file") -> str:
     except UnicodeDecodeError as exc:
         raise UserError(path, f"not UTF-8 text (undecodable byte at offset {exc.start})",
                         f"expected a {kind}") from None
+
+
+def regular_time(time: np.ndarray, rate_hz: float | None = None) -> tuple[np.ndarray, float]:
+    """(time, rate_hz), with ``time`` replaced by the exact uniform grid when it is one, rounded.
+
+    Files often store times rounded to a few decimals (OpenSim: 0.017 for 1/60 s). When every time
+    is within 5 % of a step of ``t0 + i / rate`` (rate from ``rate_hz``, or from the first and last
+    times), the exact grid is returned; otherwise the times as given and 1 / median step.
+    """
+    time = np.asarray(time, dtype=float)
+    if time.size < 2:
+        return time, float(rate_hz or 0.0)
+    rate = float(rate_hz) if rate_hz else (time.size - 1) / float(time[-1] - time[0])
+    grid = time[0] + np.arange(time.size) / rate
+    if np.max(np.abs(time - grid)) < 0.05 / rate:
+        return grid, rate
+    return time, 1.0 / float(np.median(np.diff(time)))
 
 
 @dataclass(frozen=True)
@@ -98,9 +114,6 @@ def _cells(line: str) -> list[str]:
         cells = [c.strip() for c in line.split("\t")]
         while cells and cells[-1] == "":
             cells.pop()
-        while cells and cells[0] == "" and len(cells) > 1 and line[:1].isspace():
-            # leading padding before the first tab ("   0.0\t1.0" is fine, "\t1.0" is not)
-            break
         return cells
     return line.split()
 
@@ -232,8 +245,8 @@ def format_sto(time, names: Sequence[str], data, *, name: str, in_degrees: bool,
     if time.size:
         table = np.column_stack([time, data])
         np.savetxt(buf, table, fmt=["%.10g"] + ["%.9g"] * len(names), delimiter="\t")
-    text = "\n".join(lines) + "\n" + buf.getvalue()
-    return text.replace("nan", "NaN").replace("inf", "Inf")
+    numbers = buf.getvalue().replace("nan", "NaN").replace("inf", "Inf")
+    return "\n".join(lines) + "\n" + numbers
 
 
 def write_sto(path: str | os.PathLike, time, names: Sequence[str], data, *, name: str,
@@ -244,8 +257,6 @@ def write_sto(path: str | os.PathLike, time, names: Sequence[str], data, *, name
     ``units`` (written as a ``units=...`` header line) and ``in_degrees``; ``comments`` are extra
     header lines (``key=value`` or plain text). Numbers have 9–10 significant digits.
     """
-    if not math.isfinite(len(names)):  # pragma: no cover - keeps type checkers honest
-        raise ValueError("names")
     text = format_sto(time, names, data, name=name, in_degrees=in_degrees, units=units,
                       comments=comments)
     return atomic_write_text(path, text)

@@ -1,0 +1,227 @@
+"""C3D files (markers + force platforms) read with ezc3d, returned in OpenSim's frame and SI units.
+
+Frames. C3D labs are usually z up; gaitfd (like OpenSim) wants x forward, y up, z to the right.
+``vertical_axis="z"`` (default) maps every lab vector (x, y, z) to (x, z, -y): x stays the walking
+direction, the lab's z becomes y (up) and the lab's y becomes -z (a rotation, so right-handed
+frames stay right-handed; subjects walking along +x have their right side at +z). ``"y"`` keeps
+the lab frame as it is (the lab is already y up). The lab's x axis must be the walking direction.
+
+Force platforms (ezc3d ``extract_forceplat_data=True``, types 1–4) give force, centre of pressure
+(CoP) and free moment ``Tz`` per platform in the lab frame. Each foot gets the wrench *acting on
+the foot*: when a plate reports the force on the plate (vertical component negative while loaded),
+force and free moment are negated. Where the vertical force is below ``unloaded_n`` the CoP is
+undefined: the point is set to the plate centre and the free moment to 0. Plates are assigned to
+feet with ``plate_feet`` (0-based plate numbers, e.g. ``{"r": 1, "l": 0}``, or lists of plates for
+overground walks over several plates, whose wrenches are added and whose CoP is recomputed on the
+plates' mean surface height); with exactly two plates the default is plate 0 → right, 1 → left.
+
+Time starts at 0 at the first stored frame, for markers and analog data alike.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from gaitfd.errors import UserError
+from gaitfd.io.data import FootWrench, ForceData, MarkerData
+from gaitfd.io.trc import MAX_GAP_FRAMES, fill_marker_gaps, length_scale
+
+#: C3D lab vector -> gaitfd/OpenSim vector, per vertical axis: new = R @ old.
+AXIS_MAPS = {
+    "z": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]),
+    "y": np.eye(3),
+}
+
+#: POINT groups that hold model outputs, not markers (Vicon Plug-in Gait etc.).
+_NON_MARKER_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")
+
+_FORCE_UNITS = {"n": 1.0, "newton": 1.0, "newtons": 1.0, "kn": 1e3}
+
+
+def _labels(group: Mapping, key: str = "LABELS") -> list[str]:
+    out: list[str] = []
+    i = 1
+    while True:
+        name = key if i == 1 else f"{key}{i}"
+        if name not in group:
+            return out
+        out.extend(str(v).strip() for v in group[name]["value"])
+        i += 1
+
+
+def _value(group: Mapping, key: str, default=None):
+    if key not in group:
+        return default
+    value = group[key]["value"]
+    if isinstance(value, list):
+        return value[0] if value else default
+    arr = np.asarray(value).reshape(-1)
+    return arr[0] if arr.size else default
+
+
+def _open(path: Path):
+    import ezc3d
+
+    if not path.exists():
+        raise UserError(path, "file not found", "expected a C3D file; check the path")
+    if path.is_dir():
+        raise UserError(path, "is a folder, not a file", "expected a C3D file")
+    if path.stat().st_size == 0:
+        raise UserError(path, "file is empty", "expected a C3D file")
+    try:
+        return ezc3d.c3d(str(path), extract_forceplat_data=True)
+    except Exception as first:  # noqa: BLE001 - ezc3d raises plain RuntimeError/ValueError
+        try:
+            ezc3d.c3d(str(path))
+        except Exception as exc:  # noqa: BLE001
+            raise UserError(path, f"cannot read the C3D file: {exc}") from None
+        raise UserError(path, f"cannot read the force platforms: {first}",
+                        "give the ground reactions as an OpenSim .mot file in [forces] file") from None
+
+
+def _markers(c3d, path: Path, rot: np.ndarray, max_gap_frames: int) -> MarkerData:
+    point = c3d["parameters"]["POINT"]
+    labels = _labels(point)
+    data = np.asarray(c3d["data"]["points"], dtype=float)
+    if data.ndim != 3 or data.shape[1] != len(labels):
+        raise UserError(path, f"POINT:LABELS names {len(labels)} points but the data has "
+                              f"{data.shape[1] if data.ndim == 3 else 0}")
+    skip = {name for g in _NON_MARKER_GROUPS for name in _labels(point, g)}
+    keep = [i for i, name in enumerate(labels) if name and name not in skip]
+    if not keep:
+        raise UserError(path, "no markers (POINT:LABELS is empty)")
+    names = [labels[i] for i in keep]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise UserError(path, f"duplicate marker labels: {', '.join(dup)}")
+    units = _value(point, "UNITS")
+    if units is None or not str(units).strip():
+        raise UserError(path, "POINT:UNITS is missing", "the C3D file must state mm or m")
+    scale = length_scale(str(units), path, key="POINT:UNITS")
+    rate = float(_value(point, "RATE", 0.0) or c3d["header"]["points"]["frame_rate"])
+    if not rate > 0:
+        raise UserError(path, "POINT:RATE is not a positive number")
+    xyz = np.moveaxis(data[:3, keep, :], 0, -1).transpose(1, 0, 2).copy()  # (n, nm, 3)
+    residuals = np.asarray(c3d["data"]["meta_points"]["residuals"], dtype=float)
+    if residuals.size:
+        xyz[residuals[0][keep].T < 0] = np.nan
+    n = xyz.shape[0]
+    if n == 0:
+        raise UserError(path, "no frames")
+    time = np.arange(n) / rate
+    xyz = fill_marker_gaps(time, names, xyz * scale, where=path, max_gap_frames=max_gap_frames)
+    xyz = xyz @ rot.T
+    return MarkerData(time=time, names=tuple(names), xyz=xyz, rate_hz=rate, source=path)
+
+
+def _plate_map(plate_feet, n_plates: int, path: Path) -> dict[str, list[int]]:
+    where = f"{path} (plate_feet)"
+    if plate_feet is None:
+        if n_plates != 2:
+            raise UserError(path, f"{n_plates} force platform(s): say which foot each belongs to",
+                            "set plate_feet, e.g. [forces] plates = {r = 0, l = 1} in the trial file")
+        plate_feet = {"r": 0, "l": 1}
+    if set(plate_feet) != {"r", "l"}:
+        raise UserError(where, f"keys must be 'r' and 'l', got {sorted(plate_feet)}")
+    out: dict[str, list[int]] = {}
+    for foot in ("r", "l"):
+        value = plate_feet[foot]
+        plates = [value] if isinstance(value, (int, np.integer)) else list(value)
+        if not plates:
+            raise UserError(where, f"no plate for foot {foot!r}")
+        for p in plates:
+            if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or not 0 <= p < n_plates:
+                raise UserError(where, f"plate {p!r} for foot {foot!r} does not exist",
+                                f"the file has plates 0–{n_plates - 1} (0-based)")
+        out[foot] = [int(p) for p in plates]
+    used = out["r"] + out["l"]
+    if len(set(used)) != len(used):
+        raise UserError(where, "a plate is assigned twice")
+    return out
+
+
+def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: float):
+    """(force, point, torque, centre) of one plate in gaitfd's frame, SI, acting on the foot."""
+    fscale = _FORCE_UNITS.get(str(pf["unit_force"]).strip().lower())
+    if fscale is None:
+        raise UserError(path, f"force platform {k}: unknown force unit {pf['unit_force']!r}", "expected N")
+    pscale = length_scale(str(pf["unit_position"]), path, key=f"force platform {k} position unit")
+    corners = np.asarray(pf["corners"], dtype=float).T * pscale  # (4, 3) lab
+    normal = np.cross(corners[0] - corners[1], corners[0] - corners[3])
+    normal = rot @ (normal / (np.linalg.norm(normal) or 1.0))
+    if abs(normal[1]) < 0.9:
+        raise UserError(path, f"force platform {k} is not horizontal in the chosen frame",
+                        "wrong vertical_axis? C3D labs are usually z up (vertical_axis = \"z\")")
+    force = (np.asarray(pf["force"], dtype=float).T * fscale) @ rot.T
+    point = (np.asarray(pf["center_of_pressure"], dtype=float).T * pscale) @ rot.T
+    torque = (np.asarray(pf["Tz"], dtype=float).T * fscale * pscale) @ rot.T
+    centre = rot @ corners.mean(axis=0)
+    loaded = np.abs(force[:, 1]) >= unloaded_n
+    if loaded.any() and np.median(force[loaded, 1]) < 0:
+        force, torque = -force, -torque
+    point[~loaded] = centre
+    torque[~loaded] = 0.0
+    if not (np.isfinite(force).all() and np.isfinite(point).all() and np.isfinite(torque).all()):
+        raise UserError(path, f"force platform {k}: non-finite values while loaded")
+    return force, point, torque, centre
+
+
+def _combine(parts, unloaded_n: float) -> FootWrench:
+    """Add several plates' wrenches; the CoP is recomputed on their mean surface height."""
+    if len(parts) == 1:
+        f, p, t, _ = parts[0]
+        return FootWrench(force=f, point=p, torque=t)
+    force = sum(f for f, _, _, _ in parts)
+    moment = sum(np.cross(p, f) + t for f, p, t, _ in parts)  # about the origin
+    h = float(np.mean([c[1] for _, _, _, c in parts]))
+    centre = np.mean([c for _, _, _, c in parts], axis=0)
+    fy = force[:, 1]
+    loaded = np.abs(fy) >= unloaded_n
+    safe = np.where(loaded, fy, 1.0)
+    point = np.empty_like(force)
+    point[:, 0] = (moment[:, 2] + h * force[:, 0]) / safe
+    point[:, 1] = h
+    point[:, 2] = (h * force[:, 2] - moment[:, 0]) / safe
+    torque = np.zeros_like(force)
+    torque[:, 1] = moment[:, 1] - (point[:, 2] * force[:, 0] - point[:, 0] * force[:, 2])
+    point[~loaded] = centre
+    torque[~loaded] = 0.0
+    return FootWrench(force=force, point=point, torque=torque)
+
+
+def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence[int]] | None = None,
+             vertical_axis: str = "z", require_forces: bool = True, unloaded_n: float = 10.0,
+             max_gap_frames: int = MAX_GAP_FRAMES) -> tuple[MarkerData, ForceData]:
+    """Read markers (m) and per-foot ground reactions (N, m, N·m) from a C3D file.
+
+    See the module docstring for frames, plate assignment and signs. With ``require_forces=False``
+    a file without force platforms gives a ``ForceData`` with no feet.
+    """
+    path = Path(path)
+    if vertical_axis not in AXIS_MAPS:
+        raise UserError(f"{path} (vertical_axis)", f"unknown vertical axis {vertical_axis!r}",
+                        "expected \"z\" or \"y\"")
+    rot = AXIS_MAPS[vertical_axis]
+    c3d = _open(path)
+    markers = _markers(c3d, path, rot, max_gap_frames)
+
+    platforms = list(c3d["data"]["platform"]) if "platform" in c3d["data"] else []
+    analog_rate = float(c3d["header"]["analogs"]["frame_rate"])
+    if not platforms:
+        if require_forces:
+            raise UserError(path, "no force platforms (FORCE_PLATFORM:USED = 0)",
+                            "give the ground reactions as an OpenSim .mot file in [forces] file")
+        return markers, ForceData(time=markers.time.copy(), feet={}, rate_hz=markers.rate_hz, source=path)
+    mapping = _plate_map(plate_feet, len(platforms), path)
+    wrenches = {k: _plate_wrench(platforms[k], k, path, rot, unloaded_n)
+                for k in sorted(set(mapping["r"] + mapping["l"]))}
+    n = next(iter(wrenches.values()))[0].shape[0]
+    if not analog_rate > 0:
+        raise UserError(path, "the analog rate is not a positive number")
+    feet = {foot: _combine([wrenches[k] for k in mapping[foot]], unloaded_n) for foot in ("r", "l")}
+    forces = ForceData(time=np.arange(n) / analog_rate, feet=feet, rate_hz=analog_rate, source=path)
+    return markers, forces

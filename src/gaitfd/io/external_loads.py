@@ -1,0 +1,171 @@
+"""OpenSim ExternalLoads XML (which force columns belong to which foot) and the force table.
+
+Only ground-expressed forces and points are accepted (``force_expressed_in_body`` and
+``point_expressed_in_body`` = ground, OpenSim's default), as in every OpenSim GRF file; forces are
+in N, points in m, torques in N·m (the OpenSim convention; no unit is stated in these files).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from gaitfd.errors import UserError
+from gaitfd.io.data import FootWrench, ForceData
+from gaitfd.io.sto import read_sto, read_text_file, regular_time
+
+FEET = ("r", "l")
+
+#: below this vertical force (N) a NaN point of application is harmless (foot unloaded).
+UNLOADED_N = 1.0
+
+
+@dataclass(frozen=True)
+class ForceColumns:
+    """Column-name prefixes of one foot's wrench: the columns are prefix + "x", "y", "z".
+
+    force_identifier: force (N); point_identifier: point of application (m, ground);
+    torque_identifier: free torque about that point (N·m), or None when the file has none (zero);
+    body: the OpenSim body it is applied to (informative).
+    """
+
+    force_identifier: str
+    point_identifier: str
+    torque_identifier: str | None = None
+    body: str = ""
+
+    def columns(self) -> list[str]:
+        """All the column names this foot needs."""
+        out = [p + a for p in (self.force_identifier, self.point_identifier) for a in "xyz"]
+        if self.torque_identifier:
+            out += [self.torque_identifier + a for a in "xyz"]
+        return out
+
+
+_SUFFIX = re.compile(r"(?:^|[_\-.\s])(r|l|right|left)$", re.IGNORECASE)
+_PREFIX = re.compile(r"^(r|l|right|left)[_\-.\s]", re.IGNORECASE)
+_FOOT_WORD = re.compile(r"^(?:calcn|calcaneus|foot|toes?|talus|heel)[_\-.\s]?(r|l|right|left)$",
+                        re.IGNORECASE)
+
+
+def foot_of_body(body: str) -> str | None:
+    """"r" or "l" for a foot body name (``calcn_r``, ``foot_l``, ``toes_r``, ``r_foot``,
+    ``calcnR`` ...), None when the name says no side."""
+    name = body.strip()
+    for pattern in (_FOOT_WORD, _SUFFIX, _PREFIX):
+        m = pattern.search(name)
+        if m:
+            return m.group(1)[0].lower()
+    return None
+
+
+def _text(elem: ET.Element, tag: str) -> str | None:
+    child = elem.find(tag)
+    if child is None or child.text is None:
+        return None
+    return child.text.strip() or None
+
+
+def read_external_loads(xml_path: str | os.PathLike) -> dict[str, ForceColumns]:
+    """Read an OpenSim ExternalLoads file: {"r": ForceColumns, "l": ForceColumns}.
+
+    Disabled forces (``isDisabled`` true) are skipped; each foot must have exactly one force.
+    """
+    path = Path(xml_path)
+    text = read_text_file(path, "OpenSim ExternalLoads XML file")
+    if re.search(r"<!\s*(DOCTYPE|ENTITY)", text, re.IGNORECASE):
+        raise UserError(path, "XML with a DOCTYPE or ENTITY declaration is refused",
+                        "an OpenSim ExternalLoads file needs neither")
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise UserError(path, f"malformed XML: {exc}") from None
+
+    forces = list(root.iter("ExternalForce"))
+    if not forces:
+        raise UserError(path, "no <ExternalForce> element",
+                        "expected an OpenSim ExternalLoads file with one ExternalForce per foot")
+    found: dict[str, ForceColumns] = {}
+    names: dict[str, str] = {}
+    for elem in forces:
+        label = elem.get("name") or "(unnamed)"
+        if (_text(elem, "isDisabled") or "false").lower() in ("true", "1", "yes"):
+            continue
+        body = _text(elem, "applied_to_body")
+        if body is None:
+            raise UserError(path, f"ExternalForce {label!r} has no applied_to_body")
+        foot = foot_of_body(body)
+        if foot is None:
+            raise UserError(path, f"ExternalForce {label!r}: cannot tell the foot of body {body!r}",
+                            "use a body name ending in _r or _l, e.g. calcn_r")
+        for tag in ("force_expressed_in_body", "point_expressed_in_body"):
+            frame = _text(elem, tag) or "ground"
+            if frame.lower() != "ground":
+                raise UserError(path, f"ExternalForce {label!r}: {tag} is {frame!r}",
+                                "gaitfd needs ground reactions expressed in ground")
+        force_id = _text(elem, "force_identifier")
+        point_id = _text(elem, "point_identifier")
+        if force_id is None:
+            raise UserError(path, f"ExternalForce {label!r} has no force_identifier")
+        if point_id is None:
+            raise UserError(path, f"ExternalForce {label!r} has no point_identifier",
+                            "gaitfd needs the point of application (centre of pressure)")
+        if foot in found:
+            raise UserError(path, f"two forces on the {'right' if foot == 'r' else 'left'} foot: "
+                                  f"{names[foot]!r} and {label!r}",
+                            "disable one with <isDisabled>true</isDisabled>")
+        found[foot] = ForceColumns(force_id, point_id, _text(elem, "torque_identifier"), body)
+        names[foot] = label
+    for foot in FEET:
+        if foot not in found:
+            raise UserError(path, f"no enabled ExternalForce on the {'right' if foot == 'r' else 'left'} foot",
+                            "gaitfd needs one force per foot (bodies ending in _r and _l)")
+    return {foot: found[foot] for foot in FEET}
+
+
+def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns]) -> ForceData:
+    """Read the per-foot ground reactions from an OpenSim .mot/.sto file (N, m, N·m, ground).
+
+    A NaN point of application is replaced by 0 where the foot carries less than ``UNLOADED_N``
+    (its torque then set to 0 too); any other NaN is an error.
+    """
+    path = Path(mot_path)
+    table = read_sto(path)
+    for foot, cols in columns.items():
+        for name in cols.columns():
+            if not table.has(name):
+                raise UserError(path, f"no column {name!r} (the {'right' if foot == 'r' else 'left'} "
+                                      "foot's force data)",
+                                "check the identifiers in the ExternalLoads file or [forces.right]/[forces.left]")
+    if table.time.size < 2:
+        raise UserError(path, "force data needs at least 2 rows")
+    step = np.diff(table.time)
+    if np.any(step <= 0):
+        k = int(np.flatnonzero(step <= 0)[0])
+        raise UserError(path, f"time is not increasing: row {k + 2} has t = {table.time[k + 1]:g} s "
+                              f"after t = {table.time[k]:g} s")
+    feet = {}
+    for foot, cols in columns.items():
+        def block(prefix: str) -> np.ndarray:
+            return np.column_stack([table.column(prefix + a) for a in "xyz"])
+
+        force, point = block(cols.force_identifier), block(cols.point_identifier)
+        torque = block(cols.torque_identifier) if cols.torque_identifier else np.zeros_like(force)
+        unloaded = np.abs(force[:, 1]) < UNLOADED_N
+        for arr, prefix in ((point, cols.point_identifier), (torque, cols.torque_identifier)):
+            fix = np.isnan(arr).any(axis=1) & unloaded
+            arr[fix] = 0.0
+        for arr, prefix in ((force, cols.force_identifier), (point, cols.point_identifier),
+                            (torque, cols.torque_identifier)):
+            bad = ~np.isfinite(arr)
+            if bad.any():
+                r, c = np.argwhere(bad)[0]
+                raise UserError(path, f"column {prefix}{'xyz'[c]} is not finite at t = {table.time[r]:g} s")
+        feet[foot] = FootWrench(force=force, point=point, torque=torque)
+    time, rate = regular_time(table.time)
+    return ForceData(time=time, feet=feet, rate_hz=rate, source=path)

@@ -1,0 +1,422 @@
+"""The trial file (TOML): what a user writes to bring a trial, validated strictly, then loaded.
+
+Schema (every key optional unless marked *required*; paths are relative to the trial file)::
+
+    name = "subject01_walk"          # required
+    mass_kg = 72.6                   # required, kg
+    height_m = 1.80                  # m
+    sex = "male"                     # "male" (default) or "female" (selects de Leva's tables)
+    [markers]
+    file = "walk.trc"                # required; .trc or .c3d
+    static = "static.trc"            # static pose (.trc or .c3d)
+    map = "opensim-gait"             # a marker map shipped in gaitfd/data/maps, or a .toml path
+    vertical_axis = "z"              # .c3d only: the lab's up axis, "z" (default) or "y"
+    [forces]
+    file = "walk_grf.mot"            # required unless markers.file is a .c3d; .mot/.sto (or .c3d)
+    external_loads = "walk_grf.xml"  # OpenSim ExternalLoads, OR the two tables below
+    [forces.right]                   # column prefixes: prefix + x, y, z
+    force = "ground_force_v"
+    point = "ground_force_p"
+    torque = "ground_torque_"        # optional (zero free torque)
+    [forces.left]
+    ...
+    plates = {r = 0, l = 1}          # C3D forces only: 0-based force platform(s) per foot
+    [treadmill]
+    speed_mps = "auto"               # "auto" (default), a belt speed in m/s, or 0 for overground
+    [window]
+    start_s = "auto"                 # "auto" (default) or a time in s of the trial's own clock
+    end_s = "auto"
+    [filter]
+    lowpass_hz = 6.0                 # marker low-pass cut-off, Hz
+    [reference]
+    ik = "ik.mot"                    # OpenSim results for comparison plots
+    id = "id.sto"
+    [calibration]
+    feet = "feet.toml"               # calibrated feet / output weights to use
+    weights = "weights.toml"
+
+Every problem is a ``UserError`` whose ``where`` is ``<trial file>: <key>``.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from gaitfd.errors import UserError
+from gaitfd.io.c3d import AXIS_MAPS, read_c3d
+from gaitfd.io.data import ForceData, MarkerData
+from gaitfd.io.external_loads import ForceColumns, load_forces, read_external_loads
+from gaitfd.io.sto import read_text_file
+from gaitfd.io.trc import read_trc
+
+DEFAULT_MAP = "opensim-gait"
+SHIPPED_TRIAL = "subject01_walk"
+
+_FOOT_COLUMNS = {"force": None, "point": None, "torque": None}
+#: allowed keys; a dict value is a sub-table.
+SCHEMA: dict = {
+    "name": None, "mass_kg": None, "height_m": None, "sex": None,
+    "markers": {"file": None, "static": None, "map": None, "vertical_axis": None},
+    "forces": {"file": None, "external_loads": None, "right": _FOOT_COLUMNS, "left": _FOOT_COLUMNS,
+               "plates": {"r": None, "l": None}},
+    "treadmill": {"speed_mps": None},
+    "window": {"start_s": None, "end_s": None},
+    "filter": {"lowpass_hz": None},
+    "reference": {"ik": None, "id": None},
+    "calibration": {"feet": None, "weights": None},
+}
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """A validated trial file. Paths are absolute; ``None`` means "not given" / "auto".
+
+    mass_kg kg; height_m m or None; sex "male" | "female"; marker_map: the map name or path as
+    written, marker_map_path: the map file; vertical_axis: C3D lab up axis; forces_file None when
+    the forces come from the markers' C3D; exactly one of external_loads / force_columns is set
+    for .mot/.sto forces; plate_feet: 0-based plates per foot (C3D) or None (default order r, l);
+    treadmill_speed_mps None = auto, 0 = overground; window_start_s / window_end_s s or None =
+    auto; lowpass_hz Hz.
+    """
+
+    path: Path
+    name: str
+    mass_kg: float
+    height_m: float | None
+    sex: str
+    markers_file: Path
+    static_file: Path | None
+    marker_map: str
+    marker_map_path: Path
+    vertical_axis: str
+    forces_file: Path | None
+    external_loads: Path | None
+    force_columns: dict[str, ForceColumns] | None
+    plate_feet: dict[str, tuple[int, ...]] | None
+    treadmill_speed_mps: float | None
+    window_start_s: float | None
+    window_end_s: float | None
+    lowpass_hz: float
+    reference_ik: Path | None
+    reference_id: Path | None
+    calibration_feet: Path | None
+    calibration_weights: Path | None
+
+    @property
+    def folder(self) -> Path:
+        return self.path.parent
+
+
+@dataclass(frozen=True)
+class Trial:
+    """A loaded trial: the spec and its data (SI units, OpenSim ground frame)."""
+
+    spec: TrialSpec
+    markers: MarkerData
+    static: MarkerData | None
+    forces: ForceData
+
+
+def default_trial_path() -> Path:
+    """The trial.toml of the trial shipped inside the package (subject01_walk)."""
+    return Path(str(resources.files("gaitfd").joinpath("data", SHIPPED_TRIAL, "trial.toml")))
+
+
+def maps_folder() -> Path:
+    """The folder of the marker maps shipped with gaitfd."""
+    return Path(str(resources.files("gaitfd").joinpath("data", "maps")))
+
+
+# --------------------------------------------------------------------------- validation helpers
+
+
+def _all_keys(schema: dict, prefix: str = "") -> list[str]:
+    out = []
+    for key, sub in schema.items():
+        out.append(prefix + key)
+        if isinstance(sub, dict):
+            out.extend(_all_keys(sub, prefix + key + "."))
+    return out
+
+
+class _Checker:
+    def __init__(self, path: Path):
+        self.path = path
+
+    def err(self, key: str, what: str, hint: str = "") -> UserError:
+        return UserError(f"{self.path}: {key}" if key else self.path, what, hint)
+
+    def unknown_keys(self, doc: dict, schema: dict, prefix: str = "") -> None:
+        for key, value in doc.items():
+            dotted = prefix + key
+            if key not in schema:
+                raise self.err(dotted, "unknown key", self._suggest(key, schema, prefix))
+            sub = schema[key]
+            if isinstance(sub, dict):
+                if not isinstance(value, dict):
+                    raise self.err(dotted, f"must be a table ([{dotted}]), got {_kind(value)}")
+                self.unknown_keys(value, sub, dotted + ".")
+
+    @staticmethod
+    def _suggest(key: str, schema: dict, prefix: str) -> str:
+        near = difflib.get_close_matches(key, list(schema), n=1, cutoff=0.6)
+        if near:
+            return f"did you mean {prefix + near[0]!r}?"
+        everywhere = _all_keys(SCHEMA)
+        by_leaf = {k.rsplit(".", 1)[-1]: k for k in everywhere}
+        near = difflib.get_close_matches(key, list(by_leaf), n=1, cutoff=0.75)
+        if near:
+            return f"did you mean {by_leaf[near[0]]!r}?"
+        valid = ", ".join(k for k in schema)
+        return f"valid keys here: {valid}"
+
+    def number(self, table: dict, key: str, dotted: str, default=None, *, required=False):
+        if key not in table:
+            if required:
+                raise self.err(dotted, "missing (required)")
+            return default
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.err(dotted, f"must be a number, got {_kind(value)}")
+        if not math.isfinite(value):
+            raise self.err(dotted, f"must be a finite number, got {value}")
+        return float(value)
+
+    def string(self, table: dict, key: str, dotted: str, default=None, *, required=False):
+        if key not in table:
+            if required:
+                raise self.err(dotted, "missing (required)")
+            return default
+        value = table[key]
+        if not isinstance(value, str):
+            raise self.err(dotted, f"must be a string, got {_kind(value)}")
+        if not value.strip():
+            raise self.err(dotted, "must not be empty")
+        return value.strip()
+
+    def file(self, table: dict, key: str, dotted: str, *, required=False,
+             suffixes: tuple[str, ...] | None = None) -> Path | None:
+        text = self.string(table, key, dotted, required=required)
+        if text is None:
+            return None
+        path = (self.path.parent / Path(text).expanduser()).resolve()
+        if suffixes and path.suffix.lower() not in suffixes:
+            raise self.err(dotted, f"{text!r} has an unsupported extension",
+                           f"expected {' or '.join(suffixes)}")
+        if not path.is_file():
+            what = "is a folder, not a file" if path.is_dir() else "file not found"
+            raise self.err(dotted, f"{what}: {path}", "paths are relative to the trial file's folder")
+        return path
+
+    def auto_or_number(self, table: dict, key: str, dotted: str, *, minimum: float = 0.0):
+        if key not in table:
+            return None
+        value = table[key]
+        if isinstance(value, str) and value.strip().lower() == "auto":
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise self.err(dotted, f"must be \"auto\" or a number, got {value!r}")
+        if value < minimum:
+            raise self.err(dotted, f"must be ≥ {minimum:g}, got {value:g}")
+        return float(value)
+
+
+def _kind(value) -> str:
+    names = {str: "a string", bool: "a boolean", int: "an integer", float: "a number",
+             dict: "a table", list: "an array"}
+    return names.get(type(value), type(value).__name__) + (f" ({value!r})" if not isinstance(value, (dict, list)) else "")
+
+
+def _table(doc: dict, key: str) -> dict:
+    return doc.get(key, {})
+
+
+# --------------------------------------------------------------------------- load_trial_spec
+
+
+def load_trial_spec(path: str | os.PathLike) -> TrialSpec:
+    """Read and validate a trial file; every path in it is resolved relative to its folder."""
+    path = Path(path)
+    text = read_text_file(path, "TOML trial file")
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise UserError(path, f"not valid TOML: {exc}") from None
+    path = path.resolve()
+    c = _Checker(path)
+    c.unknown_keys(doc, SCHEMA)
+
+    name = c.string(doc, "name", "name", required=True)
+    mass = c.number(doc, "mass_kg", "mass_kg", required=True)
+    if mass <= 0:
+        raise c.err("mass_kg", f"must be > 0, got {mass:g}")
+    if mass > 500:
+        raise c.err("mass_kg", f"{mass:g} kg is not a plausible body mass", "give the mass in kg")
+    height = c.number(doc, "height_m", "height_m")
+    if height is not None and height <= 0:
+        raise c.err("height_m", f"must be > 0, got {height:g}")
+    if height is not None and height > 3:
+        raise c.err("height_m", f"{height:g} m is not a plausible height", "give the height in metres")
+    sex = c.string(doc, "sex", "sex", "male").lower()
+    if sex not in ("male", "female"):
+        raise c.err("sex", f"must be \"male\" or \"female\", got {doc['sex']!r}")
+
+    if "markers" not in doc:
+        raise c.err("markers", "missing (required): a [markers] table with file = ...")
+    markers = doc["markers"]
+    markers_file = c.file(markers, "file", "markers.file", required=True, suffixes=(".trc", ".c3d"))
+    static_file = c.file(markers, "static", "markers.static", suffixes=(".trc", ".c3d"))
+    marker_map = c.string(markers, "map", "markers.map", DEFAULT_MAP)
+    map_path = _resolve_map(c, marker_map)
+    vertical_axis = c.string(markers, "vertical_axis", "markers.vertical_axis", "z").lower()
+    if vertical_axis not in AXIS_MAPS:
+        raise c.err("markers.vertical_axis", f"must be \"z\" or \"y\", got {markers['vertical_axis']!r}")
+    uses_c3d = markers_file.suffix.lower() == ".c3d" or (
+        static_file is not None and static_file.suffix.lower() == ".c3d")
+    if "vertical_axis" in markers and not uses_c3d:
+        raise c.err("markers.vertical_axis", "only applies to .c3d files")
+
+    forces_file, external_loads, columns, plates = _forces(c, _table(doc, "forces"), markers_file)
+
+    speed = c.auto_or_number(_table(doc, "treadmill"), "speed_mps", "treadmill.speed_mps")
+    window = _table(doc, "window")
+    start = c.auto_or_number(window, "start_s", "window.start_s")
+    end = c.auto_or_number(window, "end_s", "window.end_s")
+    if start is not None and end is not None and end <= start:
+        raise c.err("window", f"end_s = {end:g} s is not after start_s = {start:g} s (window reversed)")
+    lowpass = c.number(_table(doc, "filter"), "lowpass_hz", "filter.lowpass_hz", 6.0)
+    if lowpass <= 0:
+        raise c.err("filter.lowpass_hz", f"must be > 0 Hz, got {lowpass:g}")
+    ref, cal = _table(doc, "reference"), _table(doc, "calibration")
+    return TrialSpec(
+        path=path, name=name, mass_kg=mass, height_m=height, sex=sex,
+        markers_file=markers_file, static_file=static_file, marker_map=marker_map,
+        marker_map_path=map_path, vertical_axis=vertical_axis,
+        forces_file=forces_file, external_loads=external_loads, force_columns=columns,
+        plate_feet=plates, treadmill_speed_mps=speed, window_start_s=start, window_end_s=end,
+        lowpass_hz=lowpass,
+        reference_ik=c.file(ref, "ik", "reference.ik", suffixes=(".mot", ".sto")),
+        reference_id=c.file(ref, "id", "reference.id", suffixes=(".mot", ".sto")),
+        calibration_feet=c.file(cal, "feet", "calibration.feet", suffixes=(".toml",)),
+        calibration_weights=c.file(cal, "weights", "calibration.weights", suffixes=(".toml",)),
+    )
+
+
+def _resolve_map(c: _Checker, marker_map: str) -> Path:
+    looks_like_path = marker_map.lower().endswith(".toml") or "/" in marker_map or os.sep in marker_map
+    if looks_like_path:
+        return c.file({"map": marker_map}, "map", "markers.map", suffixes=(".toml",))
+    shipped = maps_folder()
+    candidate = shipped / f"{marker_map}.toml"
+    if candidate.is_file():
+        return candidate
+    known = sorted(p.stem for p in shipped.glob("*.toml")) if shipped.is_dir() else []
+    near = difflib.get_close_matches(marker_map, known, n=1)
+    hint = (f"did you mean {near[0]!r}? " if near else "") + (
+        f"shipped maps: {', '.join(known)}; " if known else "") + "or give the path of a map .toml file"
+    raise c.err("markers.map", f"unknown marker map {marker_map!r}", hint)
+
+
+def _forces(c: _Checker, forces: dict, markers_file: Path):
+    markers_c3d = markers_file.suffix.lower() == ".c3d"
+    forces_file = c.file(forces, "file", "forces.file", suffixes=(".mot", ".sto", ".c3d"))
+    if forces_file is None and not markers_c3d:
+        raise c.err("forces.file", "missing (required unless markers.file is a .c3d)",
+                    "give the ground reactions as an OpenSim .mot/.sto file")
+    from_c3d = forces_file is None or forces_file.suffix.lower() == ".c3d"
+    has_explicit = "right" in forces or "left" in forces
+    if from_c3d:
+        for key in ("external_loads", "right", "left"):
+            if key in forces:
+                raise c.err(f"forces.{key}", "only applies to .mot/.sto force files (C3D forces are "
+                                             "assigned to feet with forces.plates)")
+        return forces_file, None, None, _plates(c, forces)
+    if "plates" in forces:
+        raise c.err("forces.plates", "only applies to C3D force platforms")
+    if "external_loads" in forces and has_explicit:
+        raise c.err("forces", "give either external_loads or [forces.right]/[forces.left], not both")
+    if "external_loads" in forces:
+        xml = c.file(forces, "external_loads", "forces.external_loads", suffixes=(".xml",))
+        return forces_file, xml, None, None
+    if not has_explicit:
+        raise c.err("forces", "say which columns belong to which foot",
+                    "add external_loads = \"<OpenSim ExternalLoads>.xml\" or [forces.right] and "
+                    "[forces.left] tables with force, point (and torque) column prefixes")
+    columns = {}
+    for foot, side in (("r", "right"), ("l", "left")):
+        if side not in forces:
+            raise c.err(f"forces.{side}", f"missing: [forces.{side}] is needed with [forces."
+                                          f"{'left' if side == 'right' else 'right'}]")
+        t = forces[side]
+        columns[foot] = ForceColumns(
+            force_identifier=c.string(t, "force", f"forces.{side}.force", required=True),
+            point_identifier=c.string(t, "point", f"forces.{side}.point", required=True),
+            torque_identifier=c.string(t, "torque", f"forces.{side}.torque"))
+    return forces_file, None, columns, None
+
+
+def _plates(c: _Checker, forces: dict) -> dict[str, tuple[int, ...]] | None:
+    if "plates" not in forces:
+        return None
+    table = forces["plates"]
+    out = {}
+    for foot in ("r", "l"):
+        key = f"forces.plates.{foot}"
+        if foot not in table:
+            raise c.err(key, "missing: give the plate(s) of both feet, e.g. plates = {r = 0, l = 1}")
+        value = table[foot]
+        items = value if isinstance(value, list) else [value]
+        if not items or any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in items):
+            raise c.err(key, f"must be a plate number ≥ 0 (0-based) or a list of them, got {value!r}")
+        out[foot] = tuple(items)
+    if set(out["r"]) & set(out["l"]):
+        raise c.err("forces.plates", "the same plate is given to both feet")
+    return out
+
+
+# --------------------------------------------------------------------------- load_trial
+
+
+def _read_markers(path: Path, spec: TrialSpec) -> MarkerData:
+    if path.suffix.lower() == ".c3d":
+        return read_c3d(path, plate_feet=spec.plate_feet, vertical_axis=spec.vertical_axis,
+                        require_forces=False)[0]
+    return read_trc(path)
+
+
+def load_trial(spec: TrialSpec) -> Trial:
+    """Read the trial's markers, static pose and ground reactions, and check they fit together."""
+    c = _Checker(spec.path)
+    if spec.markers_file.suffix.lower() == ".c3d" and spec.forces_file is None:
+        markers, forces = read_c3d(spec.markers_file, plate_feet=spec.plate_feet,
+                                   vertical_axis=spec.vertical_axis)
+    else:
+        markers = _read_markers(spec.markers_file, spec)
+        if spec.forces_file.suffix.lower() == ".c3d":
+            forces = read_c3d(spec.forces_file, plate_feet=spec.plate_feet,
+                              vertical_axis=spec.vertical_axis)[1]
+        else:
+            columns = (read_external_loads(spec.external_loads) if spec.external_loads is not None
+                       else spec.force_columns)
+            forces = load_forces(spec.forces_file, columns)
+    static = _read_markers(spec.static_file, spec) if spec.static_file is not None else None
+
+    t0, t1 = float(markers.time[0]), float(markers.time[-1])
+    f0, f1 = float(forces.time[0]), float(forces.time[-1])
+    if f1 <= t0 or f0 >= t1:
+        raise UserError(forces.source or spec.forces_file,
+                        f"forces cover t = {f0:g}–{f1:g} s but the markers t = {t0:g}–{t1:g} s: no overlap",
+                        "both must use the same clock")
+    for key, value in (("window.start_s", spec.window_start_s), ("window.end_s", spec.window_end_s)):
+        if value is not None and not (t0 <= value <= t1):
+            raise c.err(key, f"{value:g} s is outside the markers' time range {t0:g}–{t1:g} s")
+    if spec.lowpass_hz >= markers.rate_hz / 2:
+        raise c.err("filter.lowpass_hz", f"{spec.lowpass_hz:g} Hz is not below the markers' Nyquist "
+                                         f"frequency {markers.rate_hz / 2:g} Hz")
+    return Trial(spec=spec, markers=markers, static=static, forces=forces)

@@ -1,0 +1,205 @@
+"""C3D: a synthetic file written with ezc3d (markers + three type-2 force platforms) read back."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitfd.errors import UserError
+from gaitfd.io.c3d import AXIS_MAPS, read_c3d
+from gaitfd.io.trial import load_trial, load_trial_spec
+
+ezc3d = pytest.importorskip("ezc3d")
+
+N_FRAMES, RATE, RATIO = 50, 100.0, 10
+N_AN = N_FRAMES * RATIO
+ORIGIN = np.array([0.0, 0.0, -40.0])  # mm, transducer origin → surface centre, plate frame
+R_UP = np.eye(3)  # plate frame = lab (z up)
+R_DOWN = np.diag([1.0, -1.0, -1.0])  # plate z down (AMTI style)
+
+
+SURFACE_Z = -7.5  # mm, the plates' surface height in the lab
+
+
+def plate_corners(x0, down):
+    """(4, 3) corners in mm of a 1000 x 600 mm plate starting at x0, ordered so that ezc3d's
+    plate frame (x = c0 - c1, y = c0 - c3) is R_UP or R_DOWN."""
+    z = SURFACE_Z
+    if down:
+        return np.array([[x0 + 1000, -300, z], [x0, -300, z], [x0, 300, z], [x0 + 1000, 300, z]], float)
+    return np.array([[x0 + 1000, 300, z], [x0, 300, z], [x0, -300, z], [x0 + 1000, -300, z]], float)
+
+
+# plate: (x0, plate frame, reports the force ON THE PLATE?, loaded analog samples)
+PLATES = [(0.0, R_UP, True, (50, 250)), (1000.0, R_DOWN, False, (150, 400)), (2000.0, R_UP, True, (200, 480))]
+
+
+def true_wrench(k):
+    """Lab-frame (z up) wrench ON THE FOOT of plate k: force N, CoP mm, free torque N·mm, (N_AN, 3)."""
+    x0, _, _, (a, b) = PLATES[k]
+    i = np.arange(N_AN)
+    s = np.where((i >= a) & (i < b), np.sin(np.pi * (i - a) / (b - a)), 0.0)
+    force = np.column_stack([60 * s * (1 - 2 * (i > (a + b) / 2)), 25 * s, 700 * s])
+    centre = np.array([x0 + 500, 0.0, SURFACE_Z])
+    cop = centre + np.column_stack([50 + 100 * (i - a) / (b - a), -20 + 0 * i, 0 * i])
+    torque = np.column_stack([0 * i, 0 * i, 4000 * s])
+    return force, cop, torque, centre
+
+
+def raw_channels(k):
+    """(6, N_AN) Fx Fy Fz Mx My Mz in the plate frame as a type-2 plate records them."""
+    _, rot, on_plate, _ = PLATES[k]
+    force, cop, torque, centre = true_wrench(k)
+    sign = -1.0 if on_plate else 1.0
+    f_lab, t_lab = sign * force, sign * torque
+    m_centre = np.cross(cop - centre, f_lab) + t_lab
+    f_p, m_p = f_lab @ rot, m_centre @ rot  # lab → plate: R^T v
+    m_raw = m_p - np.cross(f_p, ORIGIN)  # ezc3d adds f × origin
+    return np.vstack([f_p.T, m_raw.T])
+
+
+def int_param(c3d, group, name, value):
+    c3d.add_parameter(group, name, np.asarray(value, dtype=float))
+    prm = c3d["parameters"][group][name]
+    prm["type"] = ezc3d.ezc3d.INT
+    prm["value"] = np.asarray(value).astype(int)
+
+
+def marker_truth():
+    """Lab (z up) marker trajectories in mm, (N_FRAMES, 2, 3): RHEE on the right (y < 0)."""
+    t = np.arange(N_FRAMES) / RATE
+    rhee = np.column_stack([100 + 1000 * t, -150 + 0 * t, 50 + 20 * np.sin(2 * np.pi * t)])
+    lhee = np.column_stack([300 + 900 * t, 150 + 0 * t, 60 + 20 * np.cos(2 * np.pi * t)])
+    return np.stack([rhee, lhee], axis=1)
+
+
+@pytest.fixture
+def c3d_file(tmp_path):
+    c = ezc3d.c3d()
+    c["parameters"]["POINT"]["RATE"]["value"] = np.array([RATE])
+    c["parameters"]["POINT"]["LABELS"]["value"] = ["RHEE", "LHEE", "LAnkleAngles"]
+    pts = np.zeros((4, 3, N_FRAMES))
+    pts[3] = 1.0
+    pts[:3, :2, :] = marker_truth().transpose(2, 1, 0)
+    pts[:3, 1, 20:23] = np.nan  # a 3-frame gap in LHEE
+    pts[:3, 2, :] = 7.0  # a model output, not a marker
+    c["data"]["points"] = pts
+    c.add_parameter("POINT", "UNITS", ["mm"])
+    c.add_parameter("POINT", "ANGLES", ["LAnkleAngles"])
+    c["parameters"]["ANALOG"]["RATE"]["value"] = np.array([RATE * RATIO])
+    c["parameters"]["ANALOG"]["LABELS"]["value"] = [f"{q}{k + 1}" for k in range(3)
+                                                    for q in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")]
+    c["data"]["analogs"] = np.vstack([raw_channels(k) for k in range(3)])[None]
+    int_param(c, "FORCE_PLATFORM", "USED", [3])
+    int_param(c, "FORCE_PLATFORM", "TYPE", [2, 2, 2])
+    int_param(c, "FORCE_PLATFORM", "ZERO", [1, 0])
+    corners = np.stack([plate_corners(x0, rot is R_DOWN).T for x0, rot, _, _ in PLATES], axis=2)
+    c.add_parameter("FORCE_PLATFORM", "CORNERS", corners)  # (3, 4, n_plates)
+    c.add_parameter("FORCE_PLATFORM", "ORIGIN", np.tile(ORIGIN[:, None], (1, 3)))
+    int_param(c, "FORCE_PLATFORM", "CHANNEL", np.arange(1, 19).reshape(3, 6).T)
+    c.add_parameter("FORCE_PLATFORM", "CAL_MATRIX", np.zeros((6, 6, 3)))
+    path = tmp_path / "walk.c3d"
+    c.write(str(path))
+    return path
+
+
+def to_opensim_si(v, scale):
+    return (v @ AXIS_MAPS["z"].T) * scale
+
+
+def test_markers_round_trip(c3d_file):
+    with pytest.warns(UserWarning, match=r"marker 'LHEE'.*frames 21–23"):
+        markers, _ = read_c3d(c3d_file, plate_feet={"r": [0, 2], "l": 1})
+    assert markers.names == ("RHEE", "LHEE")  # the POINT:ANGLES output is not a marker
+    assert markers.rate_hz == RATE and markers.xyz.shape == (N_FRAMES, 2, 3)
+    np.testing.assert_allclose(markers.time, np.arange(N_FRAMES) / RATE)
+    truth = to_opensim_si(marker_truth(), 1e-3)
+    ok = np.ones(N_FRAMES, bool)
+    ok[20:23] = False
+    np.testing.assert_allclose(markers.xyz[ok], truth[ok], atol=1e-6)  # stored as float32
+    np.testing.assert_allclose(markers.xyz[~ok], truth[~ok], atol=2e-4)  # spline-filled
+    # the right heel is on the subject's right: +z in OpenSim's frame; y is up
+    assert np.all(markers.marker("RHEE")[:, 2] == pytest.approx(0.15, abs=1e-6))
+    assert markers.marker("RHEE")[0, 1] == pytest.approx(0.050, abs=1e-6)
+
+
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+def test_force_platforms_in_opensim_frame_on_the_foot(c3d_file):
+    _, forces = read_c3d(c3d_file, plate_feet={"r": [0, 2], "l": 1})
+    assert forces.rate_hz == RATE * RATIO and forces.time.shape == (N_AN,)
+    # the left foot is plate 1 alone (z-down plate frame, force reported on the foot)
+    force, cop, torque, centre = true_wrench(1)
+    left = forces.feet["l"]
+    loaded = force[:, 2] >= 10.0
+    np.testing.assert_allclose(left.force, to_opensim_si(force, 1.0), atol=1e-3)
+    np.testing.assert_allclose(left.point[loaded], to_opensim_si(cop, 1e-3)[loaded], atol=1e-6)
+    np.testing.assert_allclose(left.torque[loaded], to_opensim_si(torque, 1e-3)[loaded], atol=1e-5)
+    assert left.force[:, 1].max() == pytest.approx(700.0, rel=1e-6)  # vertical is +y, upwards
+    # unloaded samples: point at the plate centre, no free torque
+    np.testing.assert_allclose(left.point[~loaded], np.tile(to_opensim_si(centre, 1e-3), ((~loaded).sum(), 1)))
+    assert np.all(left.torque[~loaded] == 0.0)
+    # the right foot adds plates 0 (reported on the plate: negated) and 2
+    f0, c0, t0, _ = true_wrench(0)
+    f2, c2, t2, _ = true_wrench(2)
+    right = forces.feet["r"]
+    np.testing.assert_allclose(right.force, to_opensim_si(f0 + f2, 1.0), atol=1e-3)
+    only0 = (f0[:, 2] >= 10) & (f2[:, 2] == 0)
+    np.testing.assert_allclose(right.point[only0], to_opensim_si(c0, 1e-3)[only0], atol=1e-6)
+    # while both plates carry load the combined wrench has the same moment about the origin
+    both = (f0[:, 2] >= 10) & (f2[:, 2] >= 10)
+    assert both.sum() > 20
+    m_parts = sum(np.cross(to_opensim_si(c, 1e-3), to_opensim_si(f, 1.0)) + to_opensim_si(t, 1e-3)
+                  for f, c, t in ((f0, c0, t0), (f2, c2, t2)))
+    m_comb = np.cross(right.point, right.force) + right.torque
+    np.testing.assert_allclose(m_comb[both], m_parts[both], atol=1e-3)
+    np.testing.assert_allclose(right.torque[both][:, [0, 2]], 0.0, atol=1e-9)  # free torque is vertical
+
+
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+def test_plate_mapping_errors(c3d_file):
+    with pytest.raises(UserError) as e:
+        read_c3d(c3d_file)  # three plates: the default r=0, l=1 does not apply
+    assert "3 force platform(s)" in e.value.what and "walk.c3d" in e.value.where
+    with pytest.raises(UserError) as e:
+        read_c3d(c3d_file, plate_feet={"r": 0, "l": 3})
+    assert "plate 3 for foot 'l' does not exist" in e.value.what
+    with pytest.raises(UserError) as e:
+        read_c3d(c3d_file, plate_feet={"r": [0, 1], "l": 1})
+    assert "assigned twice" in e.value.what
+
+
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+def test_wrong_vertical_axis_is_caught(c3d_file):
+    with pytest.raises(UserError) as e:
+        read_c3d(c3d_file, plate_feet={"r": [0, 2], "l": 1}, vertical_axis="y")
+    assert "force platform 0 is not horizontal" in e.value.what and "vertical_axis" in e.value.hint
+    with pytest.raises(UserError, match="unknown vertical axis 'x'"):
+        read_c3d(c3d_file, vertical_axis="x")
+
+
+def test_not_a_c3d(tmp_path):
+    path = tmp_path / "fake.c3d"
+    path.write_text("this is not a c3d file\n" * 20)
+    with pytest.raises(UserError) as e:
+        read_c3d(path)
+    assert "fake.c3d" in e.value.where and "cannot read" in e.value.what
+    with pytest.raises(UserError, match="file not found"):
+        read_c3d(tmp_path / "missing.c3d")
+
+
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+def test_c3d_trial_takes_markers_and_forces_from_the_c3d(c3d_file):
+    trial_file = c3d_file.parent / "trial.toml"
+    trial_file.write_text('name = "synthetic"\nmass_kg = 71.4\n[markers]\nfile = "walk.c3d"\n'
+                          '[forces]\nplates = {r = [0, 2], l = 1}\n[filter]\nlowpass_hz = 8\n')
+    spec = load_trial_spec(trial_file)
+    assert spec.forces_file is None and spec.plate_feet == {"r": (0, 2), "l": (1,)}
+    assert spec.vertical_axis == "z"
+    trial = load_trial(spec)
+    assert trial.markers.names == ("RHEE", "LHEE") and trial.static is None
+    assert trial.forces.feet["l"].force[:, 1].max() == pytest.approx(700.0, rel=1e-6)
+    trial_file.write_text('name = "synthetic"\nmass_kg = 71.4\n[markers]\nfile = "walk.c3d"\n'
+                          '[forces]\nexternal_loads = "x.xml"\n')
+    with pytest.raises(UserError) as e:
+        load_trial_spec(trial_file)
+    assert e.value.where.endswith(": forces.external_loads") and "only applies to .mot/.sto" in e.value.what

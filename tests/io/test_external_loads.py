@@ -1,0 +1,137 @@
+"""ExternalLoads XML → per-foot column prefixes, and the force table built from them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitfd.errors import UserError
+from gaitfd.io.external_loads import ForceColumns, foot_of_body, load_forces, read_external_loads
+from gaitfd.io.trial import default_trial_path
+
+DATA = default_trial_path().parent
+XML = DATA / "subject01_walk_grf.xml"
+MOT = DATA / "subject01_walk_grf.mot"
+
+
+def _force(name, body, prefix="", disabled="false"):
+    return f"""<ExternalForce name="{name}">
+  <isDisabled>{disabled}</isDisabled>
+  <applied_to_body>{body}</applied_to_body>
+  <force_expressed_in_body>ground</force_expressed_in_body>
+  <point_expressed_in_body>ground</point_expressed_in_body>
+  <force_identifier>{prefix}ground_force_v</force_identifier>
+  <point_identifier>{prefix}ground_force_p</point_identifier>
+  <torque_identifier>{prefix}ground_torque_</torque_identifier>
+</ExternalForce>"""
+
+
+def _xml(tmp_path, *forces, name="loads.xml"):
+    path = tmp_path / name
+    path.write_text('<?xml version="1.0" encoding="UTF-8" ?>\n<OpenSimDocument Version="30000">'
+                    '<ExternalLoads name="x"><objects>' + "".join(forces) + "</objects></ExternalLoads>"
+                    "</OpenSimDocument>\n")
+    return path
+
+
+def test_shipped_xml():
+    cols = read_external_loads(XML)
+    assert list(cols) == ["r", "l"]
+    assert cols["r"] == ForceColumns("ground_force_v", "ground_force_p", "ground_torque_", "calcn_r")
+    assert cols["l"].force_identifier == "1_ground_force_v"
+    assert cols["l"].point_identifier == "1_ground_force_p"
+    assert cols["l"].torque_identifier == "1_ground_torque_"
+    assert cols["r"].columns()[:3] == ["ground_force_vx", "ground_force_vy", "ground_force_vz"]
+
+
+def test_load_shipped_forces():
+    f = load_forces(MOT, read_external_loads(XML))
+    assert f.time.shape == (1501,) and f.rate_hz == pytest.approx(600.0)
+    np.testing.assert_allclose(f.time, np.arange(1501) / 600.0, atol=1e-12)
+    assert f.feet["r"].force[:, 1].max() == pytest.approx(804.86, abs=0.01)
+    assert f.feet["l"].force[:, 1].max() == pytest.approx(810.84, abs=0.01)
+    # first row: 1_ground_force_px = 0.81009656, ground_torque_y = 13.53783445
+    assert f.feet["l"].point[0, 0] == pytest.approx(0.81009656)
+    assert f.feet["r"].torque[0, 1] == pytest.approx(13.53783445)
+    assert np.all(f.feet["r"].point[:, 1] == -0.0075)
+
+
+@pytest.mark.parametrize("body,foot", [("calcn_r", "r"), ("calcn_l", "l"), ("foot_r", "r"), ("toes_l", "l"),
+                                       ("r_foot", "r"), ("calcnR", "r"), ("footl", "l"), ("Foot_Left", "l"),
+                                       ("pelvis", None), ("calcn", None)])
+def test_foot_of_body(body, foot):
+    assert foot_of_body(body) == foot
+
+
+def test_disabled_force_is_skipped_and_other_bodies_work(tmp_path):
+    path = _xml(tmp_path, _force("a", "foot_l", "1_"), _force("old", "calcn_r", "9_", disabled="true"),
+                _force("b", "toes_r"))
+    cols = read_external_loads(path)
+    assert cols["r"].force_identifier == "ground_force_v" and cols["r"].body == "toes_r"
+    assert cols["l"].force_identifier == "1_ground_force_v"
+
+
+def test_malformed_xml(tmp_path):
+    path = tmp_path / "broken.xml"
+    path.write_text("<OpenSimDocument><ExternalLoads><objects></ExternalLoads>")
+    with pytest.raises(UserError) as e:
+        read_external_loads(path)
+    assert "broken.xml" in e.value.where and e.value.what.startswith("malformed XML") and "line 1" in e.value.what
+
+
+def test_doctype_refused(tmp_path):
+    path = tmp_path / "evil.xml"
+    path.write_text('<?xml version="1.0"?><!DOCTYPE x [<!ENTITY a "aaaa">]><x>&a;</x>')
+    with pytest.raises(UserError) as e:
+        read_external_loads(path)
+    assert "evil.xml" in e.value.where and "DOCTYPE or ENTITY" in e.value.what
+
+
+def test_no_external_force(tmp_path):
+    with pytest.raises(UserError) as e:
+        read_external_loads(_xml(tmp_path))
+    assert e.value.what == "no <ExternalForce> element"
+
+
+def test_two_forces_on_one_foot(tmp_path):
+    path = _xml(tmp_path, _force("right", "calcn_r"), _force("left", "calcn_l", "1_"),
+                _force("again", "toes_r", "2_"))
+    with pytest.raises(UserError) as e:
+        read_external_loads(path)
+    assert e.value.what == "two forces on the right foot: 'right' and 'again'"
+
+
+def test_a_foot_missing(tmp_path):
+    with pytest.raises(UserError) as e:
+        read_external_loads(_xml(tmp_path, _force("right", "calcn_r")))
+    assert e.value.what == "no enabled ExternalForce on the left foot"
+
+
+def test_unknown_body(tmp_path):
+    with pytest.raises(UserError) as e:
+        read_external_loads(_xml(tmp_path, _force("x", "pelvis")))
+    assert "cannot tell the foot of body 'pelvis'" in e.value.what
+
+
+def test_missing_column_named(tmp_path):
+    cols = read_external_loads(XML)
+    cols = {"r": cols["r"], "l": ForceColumns("2_ground_force_v", "1_ground_force_p", "1_ground_torque_")}
+    with pytest.raises(UserError) as e:
+        load_forces(MOT, cols)
+    assert "subject01_walk_grf.mot" in e.value.where
+    assert e.value.what == "no column '2_ground_force_vx' (the left foot's force data)"
+
+
+def test_nan_point_while_unloaded_is_zeroed(tmp_path):
+    path = tmp_path / "grf.mot"
+    rows = ["0\t0\t0\t0\tNaN\tNaN\tNaN", "0.01\t1\t500\t0\t0.2\t0\t0.1", "0.02\t0\t0.5\t0\tNaN\t0\tNaN"]
+    path.write_text("grf\nendheader\ntime\tfx\tfy\tfz\tpx\tpy\tpz\n" + "\n".join(rows) + "\n")
+    cols = ForceColumns("f", "p")
+    f = load_forces(path, {"r": cols, "l": cols})
+    np.testing.assert_array_equal(f.feet["r"].point[:, 0], [0.0, 0.2, 0.0])
+    np.testing.assert_array_equal(f.feet["r"].torque, np.zeros((3, 3)))
+    rows[1] = "0.01\t1\t500\t0\tNaN\t0\t0.1"
+    path.write_text("grf\nendheader\ntime\tfx\tfy\tfz\tpx\tpy\tpz\n" + "\n".join(rows) + "\n")
+    with pytest.raises(UserError) as e:
+        load_forces(path, {"r": cols, "l": cols})
+    assert e.value.what == "column px is not finite at t = 0.01 s"

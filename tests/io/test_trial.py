@@ -1,0 +1,180 @@
+"""Trial file: strict validation (each error names the key) and loading the shipped trial."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gaitfd.errors import UserError
+from gaitfd.io.trial import default_trial_path, load_trial, load_trial_spec
+
+
+def edit(trial: Path, pattern: str, repl: str, count: int = 1) -> Path:
+    text = trial.read_text()
+    new, n = re.subn(pattern, repl, text, count=count, flags=re.MULTILINE)
+    assert n, f"pattern {pattern!r} not in the trial file"
+    trial.write_text(new)
+    return trial
+
+
+def error_of(trial: Path) -> UserError:
+    with pytest.raises(UserError) as e:
+        load_trial(load_trial_spec(trial))
+    return e.value
+
+
+def test_default_trial_is_inside_the_package():
+    path = default_trial_path()
+    assert path.is_file() and path.name == "trial.toml"
+    assert path.parent.name == "subject01_walk" and path.parent.parent.name == "data"
+    assert (path.parent / "ATTRIBUTION.md").is_file()
+
+
+def test_shipped_trial_loads():
+    spec = load_trial_spec(default_trial_path())
+    assert spec.name == "subject01_walk" and spec.mass_kg == 72.6 and spec.sex == "male"
+    assert spec.height_m is None and spec.lowpass_hz == 6.0
+    assert spec.treadmill_speed_mps is None and spec.window_start_s is None and spec.window_end_s is None
+    assert spec.marker_map == "opensim-gait" and spec.marker_map_path.name == "opensim-gait.toml"
+    assert spec.markers_file.is_absolute() and spec.markers_file.parent == spec.folder
+    assert spec.reference_ik.name == "ik_reference.mot" and spec.reference_id.name == "id_reference.sto"
+    trial = load_trial(spec)
+    m, f = trial.markers, trial.forces
+    assert m.xyz.shape == (151, 41, 3) and m.rate_hz == 60.0
+    assert trial.static is not None and trial.static.xyz.shape == (300, 49, 3)
+    assert f.time.shape == (1501,) and f.rate_hz == pytest.approx(600.0)
+    assert f.feet["r"].force[:, 1].max() == pytest.approx(805.0, abs=0.5)
+    assert f.feet["l"].force[:, 1].max() == pytest.approx(811.0, abs=0.5)
+    # pelvis markers around 1 m high, in metres
+    assert 0.9 < np.nanmean(m.marker("V.Sacral")[:, 1]) < 1.2
+
+
+def test_trial_copy_fixture_gives_an_independent_copy(trial_copy):
+    spec = load_trial_spec(trial_copy)
+    assert spec.folder == trial_copy.parent.resolve() != default_trial_path().parent
+    assert spec.forces_file == trial_copy.parent.resolve() / "subject01_walk_grf.mot"
+
+
+def test_typo_key_suggests_the_valid_one(trial_copy):
+    e = error_of(edit(trial_copy, r"^mass_kg", "mas_kg"))
+    assert e.where == f"{trial_copy.resolve()}: mas_kg"
+    assert e.what == "unknown key" and e.hint == "did you mean 'mass_kg'?"
+
+
+def test_key_in_the_wrong_table_suggests_its_table(trial_copy):
+    e = error_of(edit(trial_copy, r"^sex = .*$", 'sex = "male"\nlowpass_hz = 5.0'))
+    assert e.where.endswith(": lowpass_hz") and e.hint == "did you mean 'filter.lowpass_hz'?"
+
+
+def test_typo_in_a_table(trial_copy):
+    e = error_of(edit(trial_copy, r"^external_loads", "external_load"))
+    assert e.where.endswith(": forces.external_load") and e.hint == "did you mean 'forces.external_loads'?"
+
+
+@pytest.mark.parametrize("value,what", [("-72.6", "must be > 0, got -72.6"), ("0", "must be > 0, got 0"),
+                                        ('"72.6"', "must be a number, got a string ('72.6')"),
+                                        ("7260", "7260 kg is not a plausible body mass")])
+def test_bad_mass(trial_copy, value, what):
+    e = error_of(edit(trial_copy, r"^mass_kg = .*$", f"mass_kg = {value}"))
+    assert e.where.endswith(": mass_kg") and e.what == what
+
+
+def test_height_and_sex(trial_copy):
+    e = error_of(edit(trial_copy, r"^sex = .*$", 'sex = "male"\nheight_m = 180'))
+    assert e.where.endswith(": height_m") and "not a plausible height" in e.what and "metres" in e.hint
+    e = error_of(edit(trial_copy, r"^height_m = 180", "height_m = -1.8"))
+    assert e.what == "must be > 0, got -1.8"
+    edit(trial_copy, r"^height_m = -1.8\n", "")
+    e = error_of(edit(trial_copy, r'^sex = "male"', 'sex = "M"'))
+    assert e.where.endswith(": sex") and e.what == "must be \"male\" or \"female\", got 'M'"
+
+
+def test_missing_required(trial_copy):
+    e = error_of(edit(trial_copy, r"^name = .*\n", ""))
+    assert e.where.endswith(": name") and e.what == "missing (required)"
+
+
+def test_reversed_window(trial_copy):
+    edit(trial_copy, r'^start_s = "auto"', "start_s = 1.8")
+    e = error_of(edit(trial_copy, r'^end_s = "auto"', "end_s = 0.6"))
+    assert e.where.endswith(": window") and "window reversed" in e.what
+
+
+def test_negative_window_and_outside_the_data(trial_copy):
+    e = error_of(edit(trial_copy, r'^start_s = "auto"', "start_s = -0.5"))
+    assert e.where.endswith(": window.start_s") and e.what == "must be ≥ 0, got -0.5"
+    e = error_of(edit(trial_copy, r"^start_s = -0.5", "start_s = 4.0"))
+    assert e.where.endswith(": window.start_s") and "outside the markers' time range 0–2.5 s" in e.what
+
+
+@pytest.mark.parametrize("value,what", [('"fast"', "must be \"auto\" or a number, got 'fast'"),
+                                        ("-1.1", "must be ≥ 0, got -1.1"),
+                                        ("true", "must be \"auto\" or a number, got True")])
+def test_bad_treadmill_speed(trial_copy, value, what):
+    e = error_of(edit(trial_copy, r'^speed_mps = "auto"', f"speed_mps = {value}"))
+    assert e.where.endswith(": treadmill.speed_mps") and e.what == what
+
+
+def test_treadmill_number_and_overground(trial_copy):
+    assert load_trial_spec(edit(trial_copy, r'^speed_mps = "auto"', "speed_mps = 1.12")).treadmill_speed_mps == 1.12
+    assert load_trial_spec(edit(trial_copy, r"^speed_mps = 1.12", "speed_mps = 0")).treadmill_speed_mps == 0.0
+
+
+def test_lowpass(trial_copy):
+    e = error_of(edit(trial_copy, r"^lowpass_hz = 6.0", "lowpass_hz = 0"))
+    assert e.where.endswith(": filter.lowpass_hz") and e.what == "must be > 0 Hz, got 0"
+    e = error_of(edit(trial_copy, r"^lowpass_hz = 0", "lowpass_hz = 40"))
+    assert "not below the markers' Nyquist frequency 30 Hz" in e.what
+
+
+def test_missing_file_names_the_key(trial_copy):
+    e = error_of(edit(trial_copy, r'^file = "subject01_walk.trc"', 'file = "walk2.trc"'))
+    assert e.where.endswith(": markers.file")
+    assert e.what == f"file not found: {trial_copy.parent.resolve() / 'walk2.trc'}"
+    assert "relative to the trial file" in e.hint
+
+
+def test_wrong_extension(trial_copy):
+    e = error_of(edit(trial_copy, r'^file = "subject01_walk.trc"', 'file = "ATTRIBUTION.md"'))
+    assert e.where.endswith(": markers.file") and "unsupported extension" in e.what and ".trc or .c3d" in e.hint
+
+
+def test_unknown_marker_map(trial_copy):
+    e = error_of(edit(trial_copy, r'^map = "opensim-gait"', 'map = "opensim-giat"'))
+    assert e.where.endswith(": markers.map") and e.what == "unknown marker map 'opensim-giat'"
+    assert "did you mean 'opensim-gait'?" in e.hint
+    (trial_copy.parent / "mine.toml").write_text("# a user map\n")
+    spec = load_trial_spec(edit(trial_copy, r'^map = "opensim-giat"', 'map = "./mine.toml"'))
+    assert spec.marker_map_path == trial_copy.parent.resolve() / "mine.toml"
+
+
+def test_explicit_columns_equal_external_loads(trial_copy):
+    via_xml = load_trial(load_trial_spec(trial_copy)).forces
+    edit(trial_copy, r"^external_loads = .*$",
+         '[forces.right]\nforce = "ground_force_v"\npoint = "ground_force_p"\ntorque = "ground_torque_"\n'
+         '[forces.left]\nforce = "1_ground_force_v"\npoint = "1_ground_force_p"\ntorque = "1_ground_torque_"')
+    spec = load_trial_spec(trial_copy)
+    assert spec.external_loads is None and spec.force_columns["l"].force_identifier == "1_ground_force_v"
+    explicit = load_trial(spec).forces
+    for foot in "rl":
+        np.testing.assert_array_equal(explicit.feet[foot].force, via_xml.feet[foot].force)
+        np.testing.assert_array_equal(explicit.feet[foot].torque, via_xml.feet[foot].torque)
+    e = error_of(edit(trial_copy, r'^force = "1_ground_force_v"', 'force = "2_ground_force_v"'))
+    assert e.where.endswith("subject01_walk_grf.mot") and "no column '2_ground_force_vx'" in e.what
+
+
+def test_forces_need_a_foot_assignment(trial_copy):
+    e = error_of(edit(trial_copy, r"^external_loads = .*\n", ""))
+    assert e.where.endswith(": forces") and e.what == "say which columns belong to which foot"
+
+
+def test_invalid_toml_and_table_type(trial_copy):
+    trial_copy.write_text(trial_copy.read_text() + "\n[window\n")
+    e = error_of(trial_copy)
+    assert e.where == str(trial_copy) and e.what.startswith("not valid TOML")
+    trial_copy.write_text('name = "x"\nmass_kg = 70\nmarkers = "walk.trc"\n')
+    e = error_of(trial_copy)
+    assert e.where.endswith(": markers") and e.what == "must be a table ([markers]), got a string ('walk.trc')"
