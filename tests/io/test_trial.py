@@ -60,7 +60,7 @@ def test_trial_copy_fixture_gives_an_independent_copy(trial_copy):
 
 def test_typo_key_suggests_the_valid_one(trial_copy):
     e = error_of(edit(trial_copy, r"^mass_kg", "mas_kg"))
-    assert e.where == f"{trial_copy.resolve()}: mas_kg"
+    assert e.where == f"{trial_copy}: mas_kg"
     assert e.what == "unknown key" and e.hint == "did you mean 'mass_kg'?"
 
 

@@ -146,11 +146,15 @@ def _all_keys(schema: dict, prefix: str = "") -> list[str]:
 
 
 class _Checker:
-    def __init__(self, path: Path):
-        self.path = path
+    """Validation helpers; ``shown`` is the trial path as the user gave it (for messages),
+    ``path`` the resolved one (for resolving relative paths)."""
+
+    def __init__(self, path: Path, shown: Path | None = None):
+        self.path = path.resolve()
+        self.shown = shown if shown is not None else path
 
     def err(self, key: str, what: str, hint: str = "") -> UserError:
-        return UserError(f"{self.path}: {key}" if key else self.path, what, hint)
+        return UserError(f"{self.shown}: {key}" if key else self.shown, what, hint)
 
     def unknown_keys(self, doc: dict, schema: dict, prefix: str = "") -> None:
         for key, value in doc.items():
@@ -248,8 +252,8 @@ def load_trial_spec(path: str | os.PathLike) -> TrialSpec:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise UserError(path, f"not valid TOML: {exc}") from None
-    path = path.resolve()
     c = _Checker(path)
+    path = c.path
     c.unknown_keys(doc, SCHEMA)
 
     name = c.string(doc, "name", "name", required=True)
