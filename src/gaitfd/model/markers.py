@@ -21,6 +21,8 @@ LANDMARKS = (
     "l_toe", "neck", "r_shoulder", "l_shoulder", "head_top", "r_elbow", "l_elbow", "r_wrist",
     "l_wrist",
 )
+BELL = (0.19, 0.30, 0.36)  # posterior, inferior, lateral fractions of the inter-ASIS width (Bell 1990)
+
 # landmarks each segment needs to be placed by IK (else its joint stays neutral)
 SEGMENT_LANDMARKS = {
     "trunk": ("r_hip", "l_hip", "neck"), "r_thigh": ("r_knee",), "r_shank": ("r_ankle",),
@@ -117,6 +119,11 @@ def load_marker_map(name_or_path: str | Path) -> MarkerMap:
             if st.get("side") not in ("r", "l") or len(st.get("asis", ())) != 2 or not st.get("sacral"):
                 raise UserError(where + ".static", "bell needs side = 'r'|'l', asis = [right, left], sacral = [...]",
                                 "see the README's marker-map format")
+            co = st.get("coefficients", BELL)
+            if (not isinstance(co, (list, tuple)) or len(co) != 3
+                    or not all(isinstance(v, (int, float)) and 0 <= v < 1 for v in co)):
+                raise UserError(where + ".static.coefficients", "must be 3 fractions of the inter-ASIS width",
+                                "[posterior, inferior, lateral], e.g. [0.19, 0.30, 0.36] (Bell 1990)")
         else:
             raise UserError(where + ".static.method", f"unknown method {method!r}", "use 'mid' or 'bell'")
         clusters = spec["clusters"]
@@ -164,8 +171,9 @@ def static_landmarks(mmap: MarkerMap, static: MarkerData) -> dict[str, np.ndarra
             ex /= np.linalg.norm(ex)                           # forward
             ey = np.cross(ez, ex)                              # up
             w = np.linalg.norm(ra - la)
-            lateral = 0.36 if st["side"] == "r" else -0.36
-            out[name] = origin + w * (-0.19 * ex - 0.30 * ey + lateral * ez)
+            post, inf, lat = st.get("coefficients", BELL)
+            lateral = lat if st["side"] == "r" else -lat
+            out[name] = origin + w * (-post * ex - inf * ey + lateral * ez)
         else:
             p = np.nanmean(_mean_of(static, st["mid"], name), axis=0)
             out[name] = p + np.asarray(st.get("offset_m", [0.0, 0.0, 0.0]), float)

@@ -1,0 +1,72 @@
+"""The inverse stage: joint torques and base residuals from the captured motion and the measured
+ground reactions, then the motion-consistent ground reactions (the calibration targets)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dynamics.grf import consistent_wrenches
+from .dynamics.inverse import inverse_dynamics
+from .dynamics.matrix_r import generalized_point_force
+from .model.segments import Model
+from .subject import Subject
+
+FEET = ("r", "l")
+
+
+@dataclass(frozen=True)
+class InverseResult:
+    """Inverse dynamics on the force samples inside the marker record.
+
+    time (m,) s; z, zd, zdd (m, 14) the smoothed motion; measured / consistent: foot → (m, 4)
+    [fx N, fy N, px m, mz N·m about the CoP]; contact: foot → (m,) bool; tau_measured /
+    tau_consistent (m, 14): base residuals (x force N, y force N, trunk moment N·m) then the 11
+    joint torques N·m, with the measured and with the consistent reactions; unresolved (m,) samples
+    where no foot was on the ground (the residual could not be removed).
+    """
+
+    time: np.ndarray
+    z: np.ndarray
+    zd: np.ndarray
+    zdd: np.ndarray
+    measured: dict[str, np.ndarray]
+    consistent: dict[str, np.ndarray]
+    contact: dict[str, np.ndarray]
+    tau_measured: np.ndarray
+    tau_consistent: np.ndarray
+    unresolved: np.ndarray
+
+    def in_window(self, window) -> np.ndarray:
+        return (self.time >= window[0] - 1e-9) & (self.time <= window[1] + 1e-9)
+
+
+def ground_reaction_q(model: Model, z: np.ndarray, wrench: dict[str, np.ndarray]) -> np.ndarray:
+    """Generalized forces (m, ndof) of per-foot wrenches (m, 4) applied at the CoP on y = 0."""
+    q = np.zeros((z.shape[0], model.ndof))
+    for f, w in wrench.items():
+        seg = model.feet[f]
+        for i in range(z.shape[0]):
+            if w[i, 1] != 0.0 or w[i, 0] != 0.0 or w[i, 3] != 0.0:
+                q[i] += generalized_point_force(model, z[i], seg, (w[i, 2], 0.0), w[i, :2], w[i, 3])
+    return q
+
+
+def run_inverse(subject: Subject) -> InverseResult:
+    """Inverse dynamics with the measured forces, then the motion-consistent forces and torques."""
+    model = subject.model
+    ft = subject.forces.time
+    t = ft[(ft >= subject.time[0]) & (ft <= subject.time[-1])]
+    forces = subject.forces.at(t)
+    z, zd, zdd = subject.reference(t)
+    measured = {f: np.nan_to_num(forces.feet[f]) for f in FEET}
+    contact = {f: measured[f][:, 1] > 0.0 for f in FEET}
+    tau_m = inverse_dynamics(model, z, zd, zdd, ground_reaction_q(model, z, measured))
+    consistent, unresolved = consistent_wrenches(z[:, :2], measured, tau_m[:, :3], contact)
+    tau_c = inverse_dynamics(model, z, zd, zdd, ground_reaction_q(model, z, consistent))
+    return InverseResult(t, z, zd, zdd, measured, consistent, contact, tau_m, tau_c, unresolved)
+
+
+def rms(a, axis=0):
+    return np.sqrt(np.mean(np.square(a), axis=axis))
