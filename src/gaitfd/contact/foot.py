@@ -1,0 +1,372 @@
+"""Foot boundaries (Mouzo et al. 2015, Fig. 2), the contact parameters (Table 1) and feet.toml.
+
+Foot frame (per foot): origin at the ankle joint centre, x̄ forward along the sole, ȳ up; it is the
+foot segment's frame, horizontal in the neutral posture (see ``gaitfd.model.segments``).
+
+Sole: a cubic spline through ``n`` (the paper: 10) points (x̄ᵢ, ȳᵢ), x̄ equally spaced from heel to
+toe; the ordinates ȳᵢ are what the feet calibration optimises. Boundary condition: *natural*
+(zero curvature at heel and toe). Of the usual choices it is the interpolant of least bending
+energy, so it adds no curl of its own at the ends whatever ordinates an optimiser proposes
+(not-a-knot extrapolates the end cubics and can hook the heel or toe).
+
+Foot region (what penetrates the ground): the area above the sole, closed by vertical sides at the
+heel and toe ends and a top edge at the ankle level (ȳ = 0, or 1 cm above the highest sole sample
+if the sole reaches above the ankle). For the contact kernels the sole is sampled once at
+``ContactParams.n_sole_points`` points equally spaced in x̄; the polygon (sole heel → toe, then the
+two top corners toe → heel: counter-clockwise) is clipped exactly against the ground, see
+``gaitfd.contact.volumetric``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+from scipy.interpolate import CubicSpline
+
+from gaitfd.errors import UserError
+from gaitfd.io.atomic import atomic_write_text
+from gaitfd.model.segments import Model
+
+N_KNOTS = 10            # spline points per foot (the paper's choice)
+SIDES = ("r", "l")      # row order of every per-foot array
+BC_TYPE = "natural"     # spline boundary condition (see the module docstring)
+
+
+# --------------------------------------------------------------------------------------------
+# the sole spline
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class FootShape:
+    """One foot's sole in its foot frame.
+
+    x (n,) m strictly increasing (equally spaced heel → toe for the defaults), y (n,) m the
+    ordinates ȳᵢ; coefs (4, n − 1) the spline's piecewise-polynomial coefficients (scipy ``PPoly``
+    layout: on [xᵢ, xᵢ₊₁], s(x̄) = Σₖ coefs[k, i] (x̄ − xᵢ)^(3 − k)), computed here, read-only.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    coefs: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        x = np.array(self.x, dtype=np.float64).ravel()
+        y = np.array(self.y, dtype=np.float64).ravel()
+        if x.size < 4:
+            raise ValueError(f"FootShape.x: {x.size} points, need at least 4")
+        if y.shape != x.shape:
+            raise ValueError(f"FootShape.y: {y.size} ordinates for {x.size} abscissae")
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+            raise ValueError("FootShape: x and y must be finite")
+        if np.any(np.diff(x) <= 0):
+            raise ValueError("FootShape.x must be strictly increasing (heel → toe)")
+        coefs = np.ascontiguousarray(CubicSpline(x, y, bc_type=BC_TYPE).c)
+        for name, a in (("x", x), ("y", y), ("coefs", coefs)):
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    def __eq__(self, other):
+        if not isinstance(other, FootShape):
+            return NotImplemented
+        return np.array_equal(self.x, other.x) and np.array_equal(self.y, other.y)
+
+    __hash__ = None
+
+    @property
+    def length(self) -> float:
+        """Heel-to-toe length along x̄ (m)."""
+        return float(self.x[-1] - self.x[0])
+
+    def with_ordinates(self, y) -> "FootShape":
+        """The same abscissae with new ordinates (the calibration's design variables)."""
+        return FootShape(self.x, y)
+
+    def __call__(self, xq) -> np.ndarray:
+        """ȳ (m) of the sole at x̄ = xq (array-like; linear extension of the end cubics beyond)."""
+        xq = np.asarray(xq, dtype=np.float64)
+        out = np.empty(xq.size)
+        _spline_eval_many(self.x, self.coefs, xq.ravel(), out)
+        return out.reshape(xq.shape)
+
+    def sole(self, n: int) -> np.ndarray:
+        """(n, 2) m: the sole sampled at n points equally spaced in x̄, heel to toe."""
+        xs = np.linspace(self.x[0], self.x[-1], int(n))
+        return np.column_stack([xs, self(xs)])
+
+    def polygon(self, n: int) -> np.ndarray:
+        """(n + 2, 2) m: the foot region as a counter-clockwise polygon (sole, toe top, heel top)."""
+        sole = self.sole(n)
+        top = max(0.0, float(sole[:, 1].max()) + 0.01)
+        return np.vstack([sole, [[self.x[-1], top], [self.x[0], top]]])
+
+
+@njit(cache=True)
+def _spline_eval(breaks, coefs, xq):
+    """Sole ordinate (m) at x̄ = xq for a PPoly-layout cubic (breaks (n,), coefs (4, n − 1))."""
+    n = breaks.shape[0]
+    i = np.searchsorted(breaks, xq, side="right") - 1
+    if i < 0:
+        i = 0
+    elif i > n - 2:
+        i = n - 2
+    d = xq - breaks[i]
+    return ((coefs[0, i] * d + coefs[1, i]) * d + coefs[2, i]) * d + coefs[3, i]
+
+
+@njit(cache=True)
+def _spline_eval_many(breaks, coefs, xq, out):
+    for j in range(xq.shape[0]):
+        out[j] = _spline_eval(breaks, coefs, xq[j])
+
+
+# --------------------------------------------------------------------------------------------
+# parameters and the pair of feet
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ContactParams:
+    """Volumetric contact law f_n = k_h V^h + a_h V v_cn, f_t = −μ_f atan(v_ct / v_s) f_n.
+
+    k_h N/m^(3h) hyper-volumetric pseudo-stiffness; h (−) exponent; a_h N·s/m⁴ (foundation
+    stiffness × damping: a_h V v_cn is in N); mu_f (−) asymptotic friction coefficient (the friction
+    coefficient tends to μ_f·π/2 at high sliding speed); v_s m/s friction shape velocity. Values:
+    Mouzo et al. 2015, Table 1. V = area × 1 m (planar model). n_sole_points: sole samples per foot.
+    """
+
+    k_h: float = 1e5
+    h: float = 0.79
+    a_h: float = 2e6
+    mu_f: float = 0.34
+    v_s: float = 0.034
+    n_sole_points: int = 50
+
+    def __post_init__(self):
+        for f in fields(self):
+            problem = _param_problem(f.name, getattr(self, f.name))
+            if problem:
+                raise ValueError(f"ContactParams.{f.name}: {problem}")
+        for f in fields(self)[:5]:
+            object.__setattr__(self, f.name, float(getattr(self, f.name)))
+
+    def as_array(self) -> np.ndarray:
+        """(5,) [k_h, h, a_h, mu_f, v_s] as the kernels take them."""
+        return np.array([self.k_h, self.h, self.a_h, self.mu_f, self.v_s], dtype=np.float64)
+
+
+def _param_problem(name: str, v) -> str:
+    """'' if v is a valid value for ContactParams.name, else what is wrong."""
+    if name == "n_sole_points":
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            return f"must be an integer, got {v!r}"
+        return "" if 4 <= v <= 2000 else f"must be in 4..2000, got {v}"
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        return f"must be a number, got {v!r}"
+    if not math.isfinite(v):
+        return f"must be finite, got {v}"
+    if name in ("k_h", "h", "v_s") and not v > 0:
+        return f"must be > 0, got {v}"
+    if name in ("a_h", "mu_f") and v < 0:
+        return f"must be >= 0, got {v}"
+    return ""
+
+
+@dataclass(frozen=True)
+class Feet:
+    """Both feet's soles (right ``r``, left ``l``, each in its own foot frame) + the contact law."""
+
+    r: FootShape
+    l: FootShape  # noqa: E741 (the side's name)
+    params: ContactParams = ContactParams()
+
+    def shape(self, side: str) -> FootShape:
+        if side not in SIDES:
+            raise ValueError(f"side must be 'r' or 'l', got {side!r}")
+        return self.r if side == "r" else self.l
+
+
+class FeetArrays(NamedTuple):
+    """What the numba kernels take (row 0 = right foot, row 1 = left foot).
+
+    seg (2,) int64 foot segment indices; poly (2, npoly, 2) m the foot regions as CCW polygons in
+    the foot frames (npoly = n_sole_points + 2); params (5,) [k_h, h, a_h, mu_f, v_s].
+    """
+
+    seg: np.ndarray
+    poly: np.ndarray
+    params: np.ndarray
+
+
+def feet_arrays(model: Model, feet: Feet) -> FeetArrays:
+    """Sample both soles once into the kernels' flat arrays (the kernels never see a spline)."""
+    if not isinstance(feet, Feet):
+        raise TypeError(f"feet: expected Feet, got {type(feet).__name__}")
+    try:
+        seg = np.array([model.feet[s] for s in SIDES], dtype=np.int64)
+    except KeyError:
+        raise ValueError(f"model {model.name!r} has no feet {{'r': seg, 'l': seg}}") from None
+    n = feet.params.n_sole_points
+    poly = np.ascontiguousarray(np.stack([feet.shape(s).polygon(n) for s in SIDES]))
+    return FeetArrays(seg, poly, feet.params.as_array())
+
+
+def default_foot_shape(model: Model, side: str, rounding_m: float = 0.005) -> FootShape:
+    """A sensible uncalibrated sole from the model's heel and toe points.
+
+    10 points equally spaced from the heel to the toe point; flat at the heel/toe height (linear
+    between them), curling up smoothly at both ends: ȳᵢ += rounding_m·uᵢ⁸ with u from −1 (heel) to
+    +1 (toe), i.e. 5 mm at the extreme points, 0.7 mm at the next ones, < 0.05 mm in the middle.
+    """
+    if side not in SIDES:
+        raise ValueError(f"side must be 'r' or 'l', got {side!r}")
+    names = list(model.point_names)
+    try:
+        ih, it = names.index(f"{side}_heel"), names.index(f"{side}_toe")
+    except ValueError:
+        raise ValueError(f"model {model.name!r} has no points {side}_heel / {side}_toe") from None
+    seg = model.feet[side]
+    if model.point_seg[ih] != seg or model.point_seg[it] != seg:
+        raise ValueError(f"{side}_heel / {side}_toe are not points of the {side} foot segment")
+    heel, toe = model.point_local[ih], model.point_local[it]
+    x = np.linspace(heel[0], toe[0], N_KNOTS)
+    u = np.linspace(-1.0, 1.0, N_KNOTS)
+    y = np.interp(x, [heel[0], toe[0]], [heel[1], toe[1]]) + rounding_m * u ** 8
+    return FootShape(x, y)
+
+
+def default_feet(model: Model, params: ContactParams | None = None) -> Feet:
+    """Both default soles (``default_foot_shape``) with Table 1's contact parameters."""
+    return Feet(default_foot_shape(model, "r"), default_foot_shape(model, "l"),
+                params if params is not None else ContactParams())
+
+
+# --------------------------------------------------------------------------------------------
+# feet.toml
+# --------------------------------------------------------------------------------------------
+
+_PARAM_COMMENTS = {
+    "k_h": "N/m^(3h)  hyper-volumetric pseudo-stiffness: f_n = k_h V^h + a_h V v_cn",
+    "h": "-         volumetric exponent",
+    "a_h": "N*s/m^4   damping (a_h V v_cn in N; V in m^3, v_cn in m/s)",
+    "mu_f": "-         asymptotic friction coefficient: f_t = -mu_f atan(v_ct/v_s) f_n",
+    "v_s": "m/s       friction shape velocity",
+    "n_sole_points": "-         sole samples per foot (polyline clipped exactly at the ground)",
+}
+
+
+def _fmt(v: float) -> str:
+    return repr(float(v))
+
+
+def format_feet_toml(feet: Feet, comments: str | list[str] | tuple[str, ...] = ()) -> str:
+    """The text of a feet.toml for ``feet`` (``comments``: extra lines for the header)."""
+    if isinstance(comments, str):
+        comments = comments.splitlines()
+    lines = ["# gaitfd feet: foot-ground contact model (Mouzo et al. 2015, eq. 3 and Table 1)"]
+    lines += [f"# {c}".rstrip() for c in comments]
+    lines += [
+        "#",
+        "# Foot frame: origin at the ankle joint centre, x forward along the sole, y up (m).",
+        "# Sole: natural cubic spline through the points (x[i], y[i]), heel to toe.",
+        "# V = penetrated area x 1 m (planar model), in m^3.",
+        "",
+        "[contact]",
+    ]
+    p = feet.params
+    for f in fields(p):
+        v = getattr(p, f.name)
+        text = str(int(v)) if f.name == "n_sole_points" else _fmt(v)
+        lines.append(f"{f.name + ' = ' + text:<28}# {_PARAM_COMMENTS[f.name]}")
+    for side, label in zip(SIDES, ("right", "left")):
+        s = feet.shape(side)
+        lines += [
+            "",
+            f"[feet.{side}]  # {label} foot",
+            "x = [" + ", ".join(_fmt(v) for v in s.x) + "]  # m, foot frame",
+            "y = [" + ", ".join(_fmt(v) for v in s.y) + "]  # m, foot frame",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def write_feet_toml(path: str | os.PathLike, feet: Feet,
+                    comments: str | list[str] | tuple[str, ...] = ()) -> Path:
+    """Write ``feet`` to ``path`` atomically (floats exactly, by repr); returns the path."""
+    return atomic_write_text(path, format_feet_toml(feet, comments))
+
+
+def _keys(where: str, table: dict, name: str, required: tuple[str, ...]) -> None:
+    for key in table:
+        if key not in required:
+            full = f"{name}.{key}" if name else key
+            raise UserError(where, f"{full}: unknown key", f"expected {', '.join(required)}")
+    for key in required:
+        if key not in table:
+            full = f"{name}.{key}" if name else key
+            raise UserError(where, f"{full}: missing")
+
+
+def _table(where: str, v, name: str) -> dict:
+    if not isinstance(v, dict):
+        raise UserError(where, f"{name}: must be a table, got {type(v).__name__}")
+    return v
+
+
+def _number_list(where: str, v, key: str) -> np.ndarray:
+    if not isinstance(v, list):
+        raise UserError(where, f"{key}: must be an array of numbers (m)")
+    for i, e in enumerate(v):
+        if isinstance(e, bool) or not isinstance(e, (int, float)):
+            raise UserError(where, f"{key}[{i}]: must be a number, got {e!r}")
+        if not math.isfinite(e):
+            raise UserError(where, f"{key}[{i}]: must be finite, got {e}")
+    return np.array(v, dtype=np.float64)
+
+
+def parse_feet_toml(text: str, where: str = "feet.toml") -> Feet:
+    """Parse and validate the text of a feet.toml; every problem is a UserError naming the key."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise UserError(where, f"not valid TOML: {exc}") from None
+    _keys(where, doc, "", ("contact", "feet"))
+    contact = _table(where, doc["contact"], "contact")
+    names = tuple(f.name for f in fields(ContactParams))
+    _keys(where, contact, "contact", names)
+    for key in names:
+        problem = _param_problem(key, contact[key])
+        if problem:
+            raise UserError(where, f"contact.{key}: {problem}")
+    params = ContactParams(**contact)
+    feet_t = _table(where, doc["feet"], "feet")
+    _keys(where, feet_t, "feet", SIDES)
+    shapes = {}
+    for side in SIDES:
+        t = _table(where, feet_t[side], f"feet.{side}")
+        _keys(where, t, f"feet.{side}", ("x", "y"))
+        x = _number_list(where, t["x"], f"feet.{side}.x")
+        y = _number_list(where, t["y"], f"feet.{side}.y")
+        if x.size < 4:
+            raise UserError(where, f"feet.{side}.x: {x.size} points, need at least 4",
+                            f"the paper uses {N_KNOTS}")
+        if y.size != x.size:
+            raise UserError(where, f"feet.{side}.y: {y.size} values for {x.size} in "
+                            f"feet.{side}.x", "give one ordinate per abscissa")
+        bad = np.flatnonzero(np.diff(x) <= 0)
+        if bad.size:
+            raise UserError(where, f"feet.{side}.x: not strictly increasing at index "
+                            f"{bad[0] + 1}", "list the points from heel to toe")
+        shapes[side] = FootShape(x, y)
+    return Feet(shapes["r"], shapes["l"], params)
+
+
+def read_feet_toml(path: str | os.PathLike) -> Feet:
+    """Read and validate a feet.toml (see ``format_feet_toml``); problems are UserErrors."""
+    from gaitfd.io.sto import read_text_file
+
+    return parse_feet_toml(read_text_file(path, kind="feet TOML file"), where=str(path))
