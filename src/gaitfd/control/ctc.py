@@ -1,0 +1,202 @@
+"""The underactuated computed-torque controller (Mouzo et al. 2015, eqs. 6–9) as a numba residual.
+
+Outputs y = (y1(z), y2(z, ż)): y1 selected coordinates (ÿ1 = S z̈, so A1 = 0, D1 = S); y2 ground
+reactions of the contact model per foot (normal force fy, tangential force fx, moment about the
+ankle), whose first derivative is ẏ2 = A2 ż + D2 z̈ with A2 = ∂y2/∂z, D2 = ∂y2/∂ż. With
+P = D M⁻¹ B and b = ŷ* − A ż − D M⁻¹ Q (Q: gravity, velocity terms and contact), where
+    ŷ*1 = ÿ1* + Cv (ẏ1* − ẏ1) + Cp (y1* − y1),    ŷ*2 = ẏ2* + Kp (y2* − y2),
+the torques are u = (Pᵀ W P)⁻¹ Pᵀ W b (eq. 9; eq. 8 when P is square, where W drops out).
+The dynamics residual handed to the integrator is r = M z̈ − Q − B u: the controller is part of the
+dynamics and is evaluated in every Newton iteration.
+
+Reference tables are sampled on the integrator's grid t0 + i·h (linear interpolation between).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..contact.volumetric import _add_contact_forces, _contact_derivatives
+from ..dynamics.integrate import _lu_factor, _lu_solve
+from ..dynamics.matrix_r import _mass_bias, dynamics_workspace
+from ..model.kinematics import _point_jacobian
+
+# status codes flagged to the integrator
+TORQUE_BOUND, FORCE_BOUND, SINGULAR = 1, 2, 3
+STATUS_MESSAGES = {TORQUE_BOUND: "joint torque above the bound",
+                   FORCE_BOUND: "contact force above the bound",
+                   SINGULAR: "the controller's least-squares system is singular"}
+N_GRF = 6  # y2 per foot: fn, ft, moment about the ankle
+
+
+@njit(cache=True)
+def _interp_row(t0, h, table, t, out):
+    """out = table row at time t (uniform grid t0 + i h, linear, held at the ends)."""
+    n = table.shape[0]
+    s = (t - t0) / h
+    if s <= 0.0:
+        i, w = 0, 0.0
+    elif s >= n - 1:
+        i, w = n - 2, 1.0
+    else:
+        i = int(s)
+        w = s - i
+        if i >= n - 1:
+            i, w = n - 2, 1.0
+    for k in range(table.shape[1]):
+        out[k] = (1.0 - w) * table[i, k] + w * table[i + 1, k]
+
+
+@njit(cache=True)
+def ctc_residual(t, z, zd, zdd, params, ws, r):
+    """r = M z̈ − Q − Q_contact − B u(t, z, ż) with the CTC torques u (see module docstring).
+
+    params = (parent, joint, mass, com, inertia, g, foot_seg, poly, cpar, sel, w, cp, cv, kp,
+              t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max)
+    ws     = ctc_workspace(...) (status, M, Q, u, dws, wrench, ...).
+    """
+    (parent, joint, mass, com, inertia, g, foot_seg, poly, cpar, sel, w, cp, cv, kp,
+     t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max) = params
+    (status, M, Q, u, dws, wrench, LU, piv, MinvB, MinvQ, col, tmp, P, b, N, rhs, pivn,
+     zr, zdr, zddr, y2r, y2dr, fgrad, dWdz, dWdzd, dQdz, dQdzd, Ja, y2, dy2z, dy2zd) = ws
+    nd = z.shape[0]
+    na = nd - 3
+    ny1 = sel.shape[0]
+    _mass_bias(parent, joint, mass, com, inertia, z, zd, g, dws, M, Q)
+    theta, origin, omega, vorigin = dws[0], dws[1], dws[2], dws[3]
+    _add_contact_forces(parent, theta, origin, omega, vorigin, foot_seg, poly, cpar, Q, wrench)
+    # M⁻¹ B (columns 3 …) and M⁻¹ Q
+    for i in range(nd):
+        for j in range(nd):
+            LU[i, j] = M[i, j]
+    if not _lu_factor(LU, piv):
+        status[0] = SINGULAR
+        for i in range(nd):
+            r[i] = np.nan
+        return
+    for j in range(na):
+        for i in range(nd):
+            col[i] = 0.0
+        col[3 + j] = 1.0
+        _lu_solve(LU, piv, col, tmp)
+        for i in range(nd):
+            MinvB[i, j] = tmp[i]
+    _lu_solve(LU, piv, Q, MinvQ)
+    # references at t
+    _interp_row(t0, h, zref, t, zr)
+    _interp_row(t0, h, zdref, t, zdr)
+    _interp_row(t0, h, zddref, t, zddr)
+    # kinematic outputs
+    for k in range(ny1):
+        c = sel[k]
+        for j in range(na):
+            P[k, j] = MinvB[c, j]
+        b[k] = zddr[c] + cv * (zdr[c] - zd[c]) + cp * (zr[c] - z[c]) - MinvQ[c]
+    # ground-reaction outputs
+    if n2 > 0:
+        _interp_row(t0, h, y2ref, t, y2r)
+        _interp_row(t0, h, y2dref, t, y2dr)
+        for i in range(nd):
+            for j in range(nd):
+                dQdz[i, j] = 0.0
+                dQdzd[i, j] = 0.0
+        _contact_derivatives(parent, theta, origin, omega, vorigin, foot_seg, poly, cpar,
+                             wrench, fgrad, dWdz, dWdzd, dQdz, dQdzd)
+        for f in range(foot_seg.shape[0]):
+            s = foot_seg[f]
+            ax = origin[s, 0]
+            ay = origin[s, 1]
+            _point_jacobian(parent, origin, s, ax, ay, Ja)
+            fx, fy, px, mz = wrench[f, 0], wrench[f, 1], wrench[f, 2], wrench[f, 3]
+            loaded = fy > 0.0
+            # y2 = (fn, ft, m_ankle) with m_ankle = (px − ax) fy + ay fx + mz
+            y2[3 * f] = fy
+            y2[3 * f + 1] = fx
+            y2[3 * f + 2] = ((px - ax) * fy + ay * fx + mz) if loaded else 0.0
+            for j in range(nd):
+                dy2z[3 * f, j] = dWdz[f, 1, j]
+                dy2zd[3 * f, j] = dWdzd[f, 1, j]
+                dy2z[3 * f + 1, j] = dWdz[f, 0, j]
+                dy2zd[3 * f + 1, j] = dWdzd[f, 0, j]
+                if loaded:
+                    dy2z[3 * f + 2, j] = ((dWdz[f, 2, j] - Ja[0, j]) * fy + (px - ax) * dWdz[f, 1, j]
+                                          + Ja[1, j] * fx + ay * dWdz[f, 0, j] + dWdz[f, 3, j])
+                    dy2zd[3 * f + 2, j] = ((px - ax) * dWdzd[f, 1, j] + ay * dWdzd[f, 0, j]
+                                           + dWdzd[f, 2, j] * fy + dWdzd[f, 3, j])
+                else:
+                    dy2z[3 * f + 2, j] = 0.0
+                    dy2zd[3 * f + 2, j] = 0.0
+        for k in range(n2):
+            row = ny1 + k
+            acc = y2dr[k] + kp * (y2r[k] - y2[k])
+            for i in range(nd):
+                acc -= dy2z[k, i] * zd[i] + dy2zd[k, i] * MinvQ[i]
+            b[row] = acc
+            for j in range(na):
+                s2 = 0.0
+                for i in range(nd):
+                    s2 += dy2zd[k, i] * MinvB[i, j]
+                P[row, j] = s2
+    # weighted least squares: (Pᵀ W P) u = Pᵀ W b
+    ny = ny1 + n2
+    for i in range(na):
+        acc = 0.0
+        for k in range(ny):
+            acc += P[k, i] * w[k] * b[k]
+        rhs[i] = acc
+        for j in range(na):
+            acc = 0.0
+            for k in range(ny):
+                acc += P[k, i] * w[k] * P[k, j]
+            N[i, j] = acc
+    if not _lu_factor(N, pivn):
+        status[0] = SINGULAR
+        for i in range(nd):
+            r[i] = np.nan
+        return
+    _lu_solve(N, pivn, rhs, u)
+    umax = 0.0
+    for j in range(na):
+        Q[3 + j] += u[j]
+        if abs(u[j]) > umax:
+            umax = abs(u[j])
+    if umax > u_max:
+        status[0] = TORQUE_BOUND
+        status[1] = umax
+    for f in range(wrench.shape[0]):
+        if wrench[f, 1] > f_max:
+            status[0] = FORCE_BOUND
+            status[1] = wrench[f, 1]
+    for i in range(nd):
+        acc = -Q[i]
+        for j in range(nd):
+            acc += M[i, j] * zdd[j]
+        r[i] = acc
+
+
+def ctc_workspace(model, ny1: int, n2: int) -> tuple:
+    """Scratch for :func:`ctc_residual`: ws[0] status, ws[1] M, ws[2] Q, ws[3] u (11,),
+    ws[5] wrench (2, 4) [fx, fy, px, mz], ws[28] y2 (6,) at the last call."""
+    nd = model.ndof
+    na = nd - 3
+    ny = ny1 + n2
+    z = np.zeros
+    return (z(4), z((nd, nd)), z(nd), z(na), dynamics_workspace(model), z((2, 4)),
+            z((nd, nd)), z(nd, np.int64), z((nd, na)), z(nd), z(nd), z(nd), z((ny, na)), z(ny),
+            z((na, na)), z(na), z(na, np.int64), z(nd), z(nd), z(nd), z(N_GRF), z(N_GRF),
+            z((2, 4, 6)), z((2, 4, nd)), z((2, 4, nd)), z((nd, nd)), z((nd, nd)), z((2, nd)),
+            z(N_GRF), z((N_GRF, nd)), z((N_GRF, nd)))
+
+
+@njit(cache=True)
+def replay(params, ws, T, Z, ZD, ZDD, U, W, Y2):
+    """Re-evaluate the residual on an accepted trajectory to record u (n, 11), wrench (n, 2, 4)
+    and y2 (n, 6) at every step."""
+    r = np.zeros(Z.shape[1])
+    for i in range(T.shape[0]):
+        ws[0][0] = 0.0
+        ctc_residual(T[i], Z[i], ZD[i], ZDD[i], params, ws, r)
+        U[i, :] = ws[3]
+        W[i, :, :] = ws[5]
+        Y2[i, :] = ws[28]
