@@ -132,7 +132,7 @@ def test_no_convergence_is_reported_with_time_and_partial():
     z0, zd0 = swinging_state()
     with pytest.raises(SimulationFailed) as info:
         integrate(MODEL, pd_residual, pd_params(MODEL), z0, zd0, 0.0, 0.1, h=1e-3,
-                  max_iterations=1, fall_height=None)
+                  max_iterations=1, fall_height=None, extrapolate=False)
     e = info.value
     assert "converge" in e.reason
     tr = e.partial
@@ -164,3 +164,15 @@ def test_custom_residual_plugs_in_and_non_finite_is_caught():
                    fall_height=None, raise_on_failure=False)
     assert not tr.completed and "non-finite" in tr.failure_reason
     assert tr.failure_time_s == pytest.approx(0.051) and tr.t[-1] == pytest.approx(0.050)
+
+
+def test_tangent_reuse_policy_does_not_change_the_solution():
+    z0, zd0 = swinging_state()
+    p = pd_params(MODEL, 150.0, 8.0, standing_state(MODEL))
+    args = (MODEL, pd_residual, p, z0, zd0, 0.0, 0.2)
+    lazy = integrate(*args, slow_ratio=10.0, fall_height=None)     # never refresh after the first
+    eager = integrate(*args, slow_ratio=0.0, fall_height=None)     # refresh after every iteration
+    assert lazy.tangent_updates == 2 and eager.tangent_updates >= 10     # measured 16
+    np.testing.assert_allclose(lazy.z, eager.z, atol=1e-9)
+    with pytest.raises(TypeError, match="residual_fn"):
+        integrate(MODEL, pd_residual.py_func, p, z0, zd0, 0.0, 0.2)

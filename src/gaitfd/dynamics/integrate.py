@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, typeof, types
 
+from ..contact.volumetric import _add_contact_forces
 from ..errors import SimulationFailed
 from ..model.segments import Model
 from .matrix_r import _mass_bias, dynamics_workspace, model_arrays
@@ -310,7 +311,9 @@ _STEPPERS: dict = {}
 
 
 def residual_signature(params, ws):
-    """The numba signature a residual must compile to for these params and ws."""
+    """The numba signature a residual is called with for these params and ws (z, zd, zdd, out_r:
+    C-contiguous float64 (ndof,)). The integrator takes the residual as a first-class function of
+    this type, so its compiled kernel depends on the argument *types* only and is disk-cached."""
     a1 = types.float64[::1]
     return types.void(types.float64, a1, a1, a1, typeof(params), typeof(ws), a1)
 
@@ -322,7 +325,7 @@ def _stepper(params, ws, iws):
     run = _STEPPERS.get(key)
     if run is None:
         a1, a2 = types.float64[::1], types.float64[:, ::1]
-        fsig = types.FunctionType(types.void(types.float64, a1, a1, a1, tp, tw, a1))
+        fsig = types.FunctionType(residual_signature(params, ws))
         sig = types.UniTuple(types.int64, 2)(
             fsig, tp, tw, ti, a1, a1, types.float64, types.float64, types.int64, types.int64,
             types.boolean, a1, a2, a2, a2, types.int64[::1])
@@ -370,7 +373,7 @@ def integrate(model: Model, residual_fn, params, z0, zd0, t0: float, t1: float, 
               ws=None, zdd0=None, fall_height: float | None = 0.4, fall_coord: int = 1,
               max_iterations: int = 20, r_tol: float | None = None, a_tol: float = 1e-6,
               slow_ratio: float = 0.3, fd_eps: float = 1e-6, max_backtracks: int = 10,
-              extrapolate: bool = False, status_messages: dict | None = None,
+              extrapolate: bool = True, status_messages: dict | None = None,
               raise_on_failure: bool = True, progress=None, chunk_steps: int = 200) -> Trajectory:
     """Integrate M z̈ = Q + … (as given by ``residual_fn``) from (z0, zd0) at t0 to t1 with step h (s).
 
@@ -380,11 +383,16 @@ def integrate(model: Model, residual_fn, params, z0, zd0, t0: float, t1: float, 
     ``max_iterations``, non-finite values, a fall (z[fall_coord] < fall_height m; None disables),
     or the residual flagging status[0] = code (message from ``status_messages[code]``, if given).
     Newton converges when ‖r‖∞ ≤ r_tol (default 1e-6 body weights, N) and the Newton correction
-    ‖Δz̈‖∞ ≤ a_tol (m/s², rad/s²). ``progress(t)``, optional, is called every ``chunk_steps`` steps.
+    ‖Δz̈‖∞ ≤ a_tol (m/s², rad/s²). The Newton predictor is z̈ extrapolated linearly from the last
+    two steps (``extrapolate``; else z̈ₙ). ``progress(t)``, optional, is called every
+    ``chunk_steps`` steps.
     On failure raises :class:`~gaitfd.errors.SimulationFailed` (time, reason, partial=the
     Trajectory so far) — or returns that partial Trajectory when ``raise_on_failure`` is False.
     """
     nd = model.ndof
+    if not hasattr(residual_fn, "py_func"):
+        raise TypeError("residual_fn: must be a numba @njit function "
+                        "(t, z, zd, zdd, params, ws, out_r) -> None")
     z0 = _vec(z0, nd, "z0")
     zd0 = _vec(zd0, nd, "zd0")
     if not (h > 0 and t1 > t0):
@@ -560,3 +568,54 @@ def pd_params(model: Model, kp=0.0, kd=0.0, z_ref=None, ff_t=None, ff=None,
         if ff.ndim != 2 or ff.shape[1] != nd or ff_t.shape != (ff.shape[0],):
             raise ValueError(f"ff: shape {ff.shape}, expected (m, {nd}) with ff_t (m,)")
     return (*model_arrays(model), float(model.gravity), kp, kd, z_ref, ff_t, ff, float(u_max))
+
+
+# ----------------------------------------------------------------------------- … with foot contact
+
+def contact_workspace(model: Model) -> tuple:
+    """ws for :func:`contact_pd_residual`: residual_workspace + wrench (2, 4) [fx, fy, px, mz]."""
+    return (*residual_workspace(model), np.zeros((2, 4)))
+
+
+@njit(cache=True)
+def contact_pd_residual(t, z, zd, zdd, params, ws, r):
+    """:func:`pd_residual` plus both feet's volumetric ground contact (gaitfd.contact).
+
+    params = pd params + (foot_seg, poly, contact_params, f_max) — see :func:`contact_pd_params`;
+    ws = :func:`contact_workspace` (ws[5] holds the feet's [fx, fy, px, mz] at the last call).
+    Flags status 1 when max |u| > u_max, 2 when a foot's normal force exceeds f_max (N).
+    """
+    (parent, joint, mass, com, inertia, g, kp, kd, zref, ff_t, ff, u_max,
+     foot_seg, poly, cpar, f_max) = params
+    status, M, Q, u, dws, wrench = ws
+    _mass_bias(parent, joint, mass, com, inertia, z, zd, g, dws, M, Q)
+    _add_contact_forces(parent, dws[0], dws[1], dws[2], dws[3], foot_seg, poly, cpar, Q, wrench)
+    _table_force(ff_t, ff, t, Q)
+    umax = _pd_actuation(kp, kd, zref, z, zd, u)
+    for j in range(u.shape[0]):
+        Q[3 + j] += u[j]
+    if umax > u_max:
+        status[0] = 1.0
+        status[1] = umax
+    for i in range(wrench.shape[0]):
+        if wrench[i, 1] > f_max:
+            status[0] = 2.0
+            status[1] = wrench[i, 1]
+    _finish_residual(M, Q, zdd, r)
+
+
+CONTACT_PD_STATUS = {1: "joint torque above the bound u_max",
+                     2: "contact force above the bound f_max"}
+
+
+def contact_pd_params(model: Model, feet, kp=0.0, kd=0.0, z_ref=None, ff_t=None, ff=None,
+                      u_max: float = np.inf, f_max_bw: float = 10.0) -> tuple:
+    """params for :func:`contact_pd_residual`: as :func:`pd_params`, plus ``feet``
+    (gaitfd.contact Feet or FeetArrays) and the force bound f_max_bw (body weights per foot)."""
+    from ..contact.volumetric import _arrays
+
+    fa = _arrays(model, feet)
+    f_max = float(f_max_bw) * model.total_mass * model.gravity
+    return (*pd_params(model, kp, kd, z_ref, ff_t, ff, u_max),
+            np.ascontiguousarray(fa.seg, dtype=np.int64), np.ascontiguousarray(fa.poly, float),
+            np.ascontiguousarray(fa.params, float), f_max)
