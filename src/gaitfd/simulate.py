@@ -134,6 +134,9 @@ def simulate_case(subject: Subject, ref: Reference, feet: Feet, case: int, weigh
     params = ctc_params(model, feet, ref, case, weights, gains)
     sel, _, n2 = case_selection(model, case, weights)
     ws = ctc_workspace(model, len(sel), n2)
+    # JIT warm-up (compiled code is cached on disk; this only loads it) so wall_s is the loop's time
+    integrate(model, ctc_residual, params, ref.z[0], ref.zd[0], float(ref.t[0]), float(ref.t[2]), ref.h,
+              ws=ws, fall_height=None, raise_on_failure=False)
     t0 = time.perf_counter()
     traj = integrate(model, ctc_residual, params, ref.z[0], ref.zd[0], float(ref.t[0]), float(ref.t[-1]),
                      ref.h, ws=ws, fall_height=fall_height, status_messages=STATUS_MESSAGES,

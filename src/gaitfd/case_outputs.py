@@ -1,0 +1,138 @@
+"""Files, figures and the report of simulated cases. Figures and report are always rebuilt from the
+saved files (``gaitfd report DIR`` and ``gaitfd simulate`` share this code)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .contact.foot import read_feet_toml
+from .io.sto import read_sto, write_sto
+from .model.io import read_model_toml
+from .model.kinematics import model_points_trajectory
+from .outputs import coordinates_table, read_json
+
+GRF_NAMES = [f"{f}_{c}" for f in ("r", "l") for c in ("fx", "fy", "px", "mz")]
+GRF_UNITS = "fx, fy in N (on the foot); px in m (centre of pressure on the ground); mz in N·m about the CoP"
+
+
+def write_case_files(out: Path, model, result) -> list[Path]:
+    k, tr = result.case, result.traj
+    note = [f"case={k}", f"completed={'yes' if tr.completed else 'no'}"]
+    if not tr.completed:
+        note.append(f"failure=t {tr.failure_time_s:.4f} s: {tr.failure_reason}")
+    return [
+        write_sto(out / f"case{k}_kinematics.sto", tr.t, model.coord_names, coordinates_table(None, tr.z),
+                  name=f"gaitfd_case{k}_kinematics", in_degrees=True, units="x, y in m; angles in deg",
+                  comments=note),
+        write_sto(out / f"case{k}_torques.sto", tr.t, [f"{j}_moment" for j in model.coord_names[3:]],
+                  result.u, name=f"gaitfd_case{k}_torques", in_degrees=False,
+                  units="N·m (joint actuators; the base has none)", comments=note),
+        write_sto(out / f"case{k}_grf.sto", tr.t, GRF_NAMES, result.wrench.reshape(len(tr.t), 8),
+                  name=f"gaitfd_case{k}_grf", in_degrees=False, units=GRF_UNITS,
+                  comments=note + ["contact model forces (volumetric, Table 1 law)"]),
+    ]
+
+
+def write_reference_files(out: Path, model, ref) -> list[Path]:
+    return [
+        write_sto(out / "reference_kinematics.sto", ref.t, model.coord_names, coordinates_table(None, ref.z),
+                  name="gaitfd_reference_kinematics", in_degrees=True, units="x, y in m; angles in deg",
+                  comments=["the captured motion (smoothed IK) on the simulation grid"]),
+        write_sto(out / "reference_grf.sto", ref.t,
+                  [f"{f}_{c}" for f in ("r", "l") for c in ("fn", "ft", "m_ankle")], ref.y2,
+                  name="gaitfd_reference_grf", in_degrees=False,
+                  units="fn, ft in N; m_ankle in N·m (moment about the ankle joint centre)",
+                  comments=["motion-consistent ground reactions of the inverse stage (case-3 targets)"]),
+    ]
+
+
+def _z_from(table) -> np.ndarray:
+    z = np.array(table.data, float)
+    if table.in_degrees:
+        z[:, 2:] = np.deg2rad(z[:, 2:])
+    return z
+
+
+def make_figures(out: Path) -> list[Path]:
+    """Rebuild every simulation figure and the GIF from the files in ``out``."""
+    from .analysis.animation import stick_gif
+    from .analysis.figures import (
+        LEFT_SEGMENTS, SEGMENTS, plot_base_coordinates, plot_coordinate, plot_feet_boundaries,
+        plot_grf, plot_normal_force, plot_stick_figures,
+    )
+
+    out = Path(out)
+    model = read_model_toml(out / "model.toml")
+    ref_t = read_sto(out / "reference_kinematics.sto")
+    zr = _z_from(ref_t)
+    y2r = read_sto(out / "reference_grf.sto")
+    cases, grfs = {}, {}
+    for k in (1, 2, 3):
+        p = out / f"case{k}_kinematics.sto"
+        if p.exists():
+            t = read_sto(p)
+            cases[k] = (t.time, _z_from(t))
+            g = read_sto(out / f"case{k}_grf.sto")
+            grfs[k] = (g.time, g.data)
+    label = lambda k: f"case {k}"
+    figs = [
+        plot_base_coordinates(out / "base_coordinates.png", ref_t.time, zr[:, :3],
+                              {label(k): (t, z[:, :3]) for k, (t, z) in cases.items()}),
+        plot_coordinate(out / "r_hip_angle.png", "r_hip", "deg", ref_t.time, zr[:, model.coord("r_hip")],
+                        {label(k): (t, z[:, model.coord("r_hip")]) for k, (t, z) in cases.items()},
+                        scale=np.degrees(1.0)),
+        plot_normal_force(out / "l_normal_force.png", "l", y2r.time, y2r.data[:, 3],
+                          {label(k): (t, d[:, GRF_NAMES.index("l_fy")]) for k, (t, d) in grfs.items()}),
+    ]
+    if (out / "grf.sto").exists() and grfs:
+        g = read_sto(out / "grf.sto")
+        meas = {f: g.data[:, [g.names.index(f"{f}_{c}") for c in ("fx", "fy", "px", "mz")]] for f in ("r", "l")}
+        cons = {f: g.data[:, [g.names.index(f"{f}_{c}_consistent") for c in ("fx", "fy", "px", "mz")]] for f in ("r", "l")}
+        sim = {label(k): (t, {f: d[:, 4 * i:4 * i + 4] for i, f in enumerate(("r", "l"))}) for k, (t, d) in grfs.items()}
+        figs.append(plot_grf(out / "grf.png", g.time, meas, cons, sim, window=(ref_t.time[0], ref_t.time[-1])))
+    if (out / "feet.toml").exists():
+        feet = read_feet_toml(out / "feet.toml")
+        data, marks = {}, {}
+        for f in ("r", "l"):
+            shp = feet.shape(f)
+            sole = shp.sole(200)
+            data[f] = (shp.x, shp.y, sole[:, 0], sole[:, 1])
+            pts = dict(zip(model.point_names, model.point_local))
+            marks[f] = {"heel": tuple(pts[f"{f}_heel"]), "toe": tuple(pts[f"{f}_toe"]), "ankle": (0.0, 0.0)}
+        figs.append(plot_feet_boundaries(out / "feet_boundaries.png", data, marks))
+    show = 2 if 2 in cases else (min(cases) if cases else None)
+    ref_pts = model_points_trajectory(model, zr)
+    if show is not None:
+        t, z = cases[show]
+        n = len(t)
+        sim_pts = model_points_trajectory(model, z)
+        step = max(1, int(round(0.1 / (t[1] - t[0]))))
+        figs.append(plot_stick_figures(out / "stick_figures.png", SEGMENTS, ref_pts[:n], sim_pts, t, every=step,
+                                       sim_label=f"case {show}", left_segments=LEFT_SEGMENTS,
+                                       title=f"Case {show} (colour) vs reference (grey)", spread_m=0.4))
+        figs.append(stick_gif(out / "walk.gif", SEGMENTS, ref_pts[:n], sim_pts, t, fps=25,
+                              title=f"gaitfd case {show} vs reference", sim_label=f"case {show}",
+                              left_segments=LEFT_SEGMENTS))
+    return figs
+
+
+def rebuild_report(out: Path) -> Path:
+    """Figures (simulation ones when case files exist) and report.html from the saved files."""
+    from .analysis.report import write_report
+
+    out = Path(out)
+    summary = read_json(out / "summary.json")
+    figs = []
+    for name in ("joint_angles.png", "joint_moments.png", "grf_measured_consistent.png"):
+        if (out / name).exists():
+            figs.append(out / name)
+    if (out / "reference_kinematics.sto").exists():
+        figs = make_figures(out) + figs
+    if (out / "convergence_weights.png").exists():
+        figs.append(out / "convergence_weights.png")
+    if (out / "convergence_feet.png").exists():
+        figs.append(out / "convergence_feet.png")
+    settings = summary.get("settings", {})
+    return write_report(out / "report.html", f"gaitfd: {summary.get('trial', '')}", summary, figs, settings)
