@@ -40,7 +40,7 @@ def test_free_fall_is_detected_at_the_predicted_time():
     # a rigid free fall: the trapezoid is exact for constant accelerations
     np.testing.assert_allclose(tr.z[:, 1], z0[1] - 0.5 * G * tr.t ** 2, atol=1e-12)
     np.testing.assert_allclose(tr.zdd[:, 1], -G, atol=1e-12)
-    # no relative motion, up to the Newton tolerance on z̈ (1e-6 · t²/2 < 5e-8 rad here)
+    # no relative motion, up to the Newton tolerance on the initial z̈ (measured < 1e-8 rad)
     np.testing.assert_allclose(tr.z[:, 3:], 0.0, atol=1e-7)
 
 
@@ -55,7 +55,7 @@ def test_energy_drift_is_second_order():
         k = int(round(0.01 / h))
         E = np.array([energy(MODEL, z, zd) for z, zd in zip(tr.z[::k], tr.zd[::k])])
         drift.append(np.abs(E - E0).max())
-    # measured: 6.3e-4, 1.57e-4, 3.9e-5 J of E0 = 904 J; ratios 4.02, 3.98
+    # measured: 6.2e-4, 1.60e-4, 4.1e-5 J of E0 = 904 J; ratios 3.88, 3.95
     assert drift[1] < 3e-4
     assert 3.5 < drift[0] / drift[1] < 4.5 and 3.5 < drift[1] / drift[2] < 4.5
 
@@ -77,7 +77,7 @@ def test_inverse_then_forward_dynamics_round_trip(h, bound):
     Z, Zd, Zdd = _prescribed(t)
     tau = inverse_dynamics(MODEL, Z, Zd, Zdd)
     tr = integrate(MODEL, pd_residual, pd_params(MODEL, ff_t=t, ff=tau), Z[0], Zd[0], 0.0, 0.5,
-                   h=h, fall_height=None)
+                   h=h, fall_height=None, a_tol=1e-8)
     err = np.abs(tr.z - Z).max()
     # measured: 2.7e-5 (h = 1 ms), 6.8e-6 (h = 0.5 ms), m or rad, after 0.5 s
     assert err < bound
@@ -100,10 +100,9 @@ def test_trajectory_satisfies_trapezoid_and_equations_of_motion():
     np.testing.assert_allclose(tau[:, :3], 0.0, atol=1e-3)
     np.testing.assert_allclose(tau[:, 3:], u, atol=1e-3)
     # tangent reused: two finite-difference tangents (t0 with h = 0, then h) for 300 steps
-    # (this swing is violent: the predictor z̈ₙ is off by ≈ 3 rad/s², so 3 chord iterations reach
-    # |Δz̈| ≤ 1e-6; measured 3.00)
+    # (a violent swing: measured 2.13 iterations per step to |Δz̈| ≤ 1e-5)
     assert tr.tangent_updates == 2
-    assert 2.0 <= tr.mean_newton_iterations <= 3.2
+    assert 1.5 <= tr.mean_newton_iterations <= 2.6
 
 
 def test_step_is_adjusted_to_divide_the_interval():

@@ -371,7 +371,7 @@ class Trajectory:
 
 def integrate(model: Model, residual_fn, params, z0, zd0, t0: float, t1: float, h: float = 1e-3, *,
               ws=None, zdd0=None, fall_height: float | None = 0.4, fall_coord: int = 1,
-              max_iterations: int = 20, r_tol: float | None = None, a_tol: float = 1e-6,
+              max_iterations: int = 20, r_tol: float | None = None, a_tol: float = 1e-5,
               slow_ratio: float = 0.3, fd_eps: float = 1e-6, max_backtracks: int = 10,
               extrapolate: bool = True, status_messages: dict | None = None,
               raise_on_failure: bool = True, progress=None, chunk_steps: int = 200) -> Trajectory:
