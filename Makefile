@@ -15,7 +15,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	@touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/gaitfd run --out out/demo --seed 1 --force
+	$(BIN)/gaitfd simulate --out out/demo --force
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
