@@ -6,7 +6,7 @@ import pytest
 
 from gaitfd.contact.foot import default_feet
 from gaitfd.contact.volumetric import contact_generalized_forces
-from gaitfd.control.ctc import ctc_residual, ctc_workspace
+from gaitfd.control.ctc import WS_DY2Z, WS_DY2ZD, WS_Y2, ctc_residual, ctc_workspace
 from gaitfd.dynamics.matrix_r import actuation_matrix, bias_forces, mass_matrix
 from gaitfd.model.human import generic_human, standing_state
 from gaitfd.simulate import Gains, Reference, ctc_params
@@ -96,10 +96,10 @@ def test_case3_output_derivatives_match_finite_differences():
 
     def y2(zz, zzd):
         ctc_residual(0.0, zz, zzd, np.zeros(MODEL.ndof), p, ws, r)
-        return ws[28].copy()
+        return ws[WS_Y2].copy()
 
     y0 = y2(z, zd)
-    A, D = ws[29].copy(), ws[30].copy()
+    A, D = ws[WS_DY2Z].copy(), ws[WS_DY2ZD].copy()
     assert y0[0] > 50 and y0[3] > 50          # both feet loaded
     eps = 1e-7
     Afd = np.column_stack([(y2(z + eps * e, zd) - y2(z - eps * e, zd)) / (2 * eps) for e in np.eye(14)])

@@ -55,45 +55,35 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
     params = (parent, joint, mass, com, inertia, g, foot_seg, poly, cpar, sel, w, cp, cv, kp,
               t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max)
     ws     = ctc_workspace(...) (status, M, Q, u, dws, wrench, ...).
+
+    Solved without M⁻¹: the accelerations the joints can produce are exactly those with
+    (M z̈ − Q)_base = 0 (the base has no actuator), so eq. 9 is the equality-constrained least
+    squares  min ‖W^½ (D z̈ − c)‖²  s.t.  M[:3] z̈ = Q[:3]  (c = ŷ* − A ż), a (14 + 3)² KKT system,
+    after which u = (M z̈ − Q)[3:]. For case 1 the joint rows are met exactly (eq. 8).
     """
     (parent, joint, mass, com, inertia, g, foot_seg, poly, cpar, sel, w, cp, cv, kp,
      t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max) = params
-    (status, M, Q, u, dws, wrench, LU, piv, MinvB, MinvQ, col, tmp, P, b, N, rhs, pivn,
-     zr, zdr, zddr, y2r, y2dr, fgrad, dWdz, dWdzd, dQdz, dQdzd, Ja, y2, dy2z, dy2zd) = ws
+    (status, M, Q, u, dws, wrench, K, piv, rhs, sol, zr, zdr, zddr, y2r, y2dr, fgrad, dWdz,
+     dWdzd, dQdz, dQdzd, Ja, y2, dy2z, dy2zd, c2) = ws
     nd = z.shape[0]
-    na = nd - 3
+    nb = 3
+    nk = nd + nb
     ny1 = sel.shape[0]
     _mass_bias(parent, joint, mass, com, inertia, z, zd, g, dws, M, Q)
     theta, origin, omega, vorigin = dws[0], dws[1], dws[2], dws[3]
     _add_contact_forces(parent, theta, origin, omega, vorigin, foot_seg, poly, cpar, Q, wrench)
-    # M⁻¹ B (columns 3 …) and M⁻¹ Q
-    for i in range(nd):
-        for j in range(nd):
-            LU[i, j] = M[i, j]
-    if not _lu_factor(LU, piv):
-        status[0] = SINGULAR
-        for i in range(nd):
-            r[i] = np.nan
-        return
-    for j in range(na):
-        for i in range(nd):
-            col[i] = 0.0
-        col[3 + j] = 1.0
-        _lu_solve(LU, piv, col, tmp)
-        for i in range(nd):
-            MinvB[i, j] = tmp[i]
-    _lu_solve(LU, piv, Q, MinvQ)
-    # references at t
     _interp_row(t0, h, zref, t, zr)
     _interp_row(t0, h, zdref, t, zdr)
     _interp_row(t0, h, zddref, t, zddr)
-    # kinematic outputs
+    # KKT system [[Dᵀ W D, Cᵀ], [C, 0]] [z̈; λ] = [Dᵀ W c; Q_base] with C = M[:3]
+    for i in range(nk):
+        rhs[i] = 0.0
+        for j in range(nk):
+            K[i, j] = 0.0
     for k in range(ny1):
-        c = sel[k]
-        for j in range(na):
-            P[k, j] = MinvB[c, j]
-        b[k] = zddr[c] + cv * (zdr[c] - zd[c]) + cp * (zr[c] - z[c]) - MinvQ[c]
-    # ground-reaction outputs
+        ci = sel[k]
+        K[ci, ci] += w[k]
+        rhs[ci] += w[k] * (zddr[ci] + cv * (zdr[ci] - zd[ci]) + cp * (zr[ci] - z[ci]))
     if n2 > 0:
         _interp_row(t0, h, y2ref, t, y2r)
         _interp_row(t0, h, y2dref, t, y2dr)
@@ -128,39 +118,38 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
                     dy2z[3 * f + 2, j] = 0.0
                     dy2zd[3 * f + 2, j] = 0.0
         for k in range(n2):
-            row = ny1 + k
             acc = y2dr[k] + kp * (y2r[k] - y2[k])
             for i in range(nd):
-                acc -= dy2z[k, i] * zd[i] + dy2zd[k, i] * MinvQ[i]
-            b[row] = acc
-            for j in range(na):
-                s2 = 0.0
-                for i in range(nd):
-                    s2 += dy2zd[k, i] * MinvB[i, j]
-                P[row, j] = s2
-    # weighted least squares: (Pᵀ W P) u = Pᵀ W b
-    ny = ny1 + n2
-    for i in range(na):
-        acc = 0.0
-        for k in range(ny):
-            acc += P[k, i] * w[k] * b[k]
-        rhs[i] = acc
-        for j in range(na):
-            acc = 0.0
-            for k in range(ny):
-                acc += P[k, i] * w[k] * P[k, j]
-            N[i, j] = acc
-    if not _lu_factor(N, pivn):
+                acc -= dy2z[k, i] * zd[i]
+            c2[k] = acc
+        for k in range(n2):
+            wk = w[ny1 + k]
+            for i in range(nd):
+                dki = dy2zd[k, i]
+                if dki != 0.0:
+                    rhs[i] += wk * dki * c2[k]
+                    for j in range(nd):
+                        K[i, j] += wk * dki * dy2zd[k, j]
+    for i in range(nb):
+        for j in range(nd):
+            K[nd + i, j] = M[i, j]
+            K[j, nd + i] = M[i, j]
+        rhs[nd + i] = Q[i]
+    if not _lu_factor(K, piv):
         status[0] = SINGULAR
         for i in range(nd):
             r[i] = np.nan
         return
-    _lu_solve(N, pivn, rhs, u)
+    _lu_solve(K, piv, rhs, sol)
     umax = 0.0
-    for j in range(na):
-        Q[3 + j] += u[j]
-        if abs(u[j]) > umax:
-            umax = abs(u[j])
+    for j in range(nd - nb):
+        acc = -Q[nb + j]
+        for i in range(nd):
+            acc += M[nb + j, i] * sol[i]
+        u[j] = acc
+        Q[nb + j] += acc
+        if abs(acc) > umax:
+            umax = abs(acc)
     if umax > u_max:
         status[0] = TORQUE_BOUND
         status[1] = umax
@@ -175,18 +164,19 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
         r[i] = acc
 
 
-def ctc_workspace(model, ny1: int, n2: int) -> tuple:
-    """Scratch for :func:`ctc_residual`: ws[0] status, ws[1] M, ws[2] Q, ws[3] u (11,),
-    ws[5] wrench (2, 4) [fx, fy, px, mz], ws[28] y2 (6,) at the last call."""
+WS_U, WS_WRENCH, WS_Y2, WS_DY2Z, WS_DY2ZD = 3, 5, 21, 22, 23  # ws entries callers read
+
+
+def ctc_workspace(model, ny1: int = 14, n2: int = 0) -> tuple:
+    """Scratch for :func:`ctc_residual`: ws[0] status, ws[1] M, ws[2] Q, ws[WS_U] u (11,),
+    ws[WS_WRENCH] (2, 4) [fx, fy, px, mz] and ws[WS_Y2] (6,) at the last call."""
     nd = model.ndof
-    na = nd - 3
-    ny = ny1 + n2
+    nk = nd + 3
     z = np.zeros
-    return (z(4), z((nd, nd)), z(nd), z(na), dynamics_workspace(model), z((2, 4)),
-            z((nd, nd)), z(nd, np.int64), z((nd, na)), z(nd), z(nd), z(nd), z((ny, na)), z(ny),
-            z((na, na)), z(na), z(na, np.int64), z(nd), z(nd), z(nd), z(N_GRF), z(N_GRF),
+    return (z(4), z((nd, nd)), z(nd), z(nd - 3), dynamics_workspace(model), z((2, 4)),
+            z((nk, nk)), z(nk, np.int64), z(nk), z(nk), z(nd), z(nd), z(nd), z(N_GRF), z(N_GRF),
             z((2, 4, 6)), z((2, 4, nd)), z((2, 4, nd)), z((nd, nd)), z((nd, nd)), z((2, nd)),
-            z(N_GRF), z((N_GRF, nd)), z((N_GRF, nd)))
+            z(N_GRF), z((N_GRF, nd)), z((N_GRF, nd)), z(N_GRF))
 
 
 @njit(cache=True)
@@ -199,4 +189,4 @@ def replay(params, ws, T, Z, ZD, ZDD, U, W, Y2):
         ctc_residual(T[i], Z[i], ZD[i], ZDD[i], params, ws, r)
         U[i, :] = ws[3]
         W[i, :, :] = ws[5]
-        Y2[i, :] = ws[28]
+        Y2[i, :] = ws[21]
