@@ -126,17 +126,16 @@ def ctc_params(model, feet: Feet, ref: Reference, case: int, weights, gains: Gai
             c(ref.y2d), int(n2), float(u_max), float(f_max))
 
 
-def simulate_case(subject: Subject, ref: Reference, feet: Feet, case: int, weights=None,
+def simulate_case(model, ref: Reference, feet: Feet, case: int, weights=None,
                   gains: Gains = Gains(), fall_height: float = 0.4, progress=None,
-                  raise_on_failure: bool = False) -> CaseResult:
-    """Run one case from the reference state at ref.t[0] to ref.t[-1] (step ref.h)."""
-    model = subject.model
+                  raise_on_failure: bool = False, warmup: bool = True) -> CaseResult:
+    """Run one case on ``model`` from the reference state at ref.t[0] to ref.t[-1] (step ref.h)."""
     params = ctc_params(model, feet, ref, case, weights, gains)
     sel, _, n2 = case_selection(model, case, weights)
     ws = ctc_workspace(model, len(sel), n2)
-    # JIT warm-up (compiled code is cached on disk; this only loads it) so wall_s is the loop's time
-    integrate(model, ctc_residual, params, ref.z[0], ref.zd[0], float(ref.t[0]), float(ref.t[2]), ref.h,
-              ws=ws, fall_height=None, raise_on_failure=False)
+    if warmup:  # JIT warm-up (compiled code is cached on disk: this loads it) so wall_s is the loop's
+        integrate(model, ctc_residual, params, ref.z[0], ref.zd[0], float(ref.t[0]), float(ref.t[2]),
+                  ref.h, ws=ws, fall_height=None, raise_on_failure=False)
     t0 = time.perf_counter()
     traj = integrate(model, ctc_residual, params, ref.z[0], ref.zd[0], float(ref.t[0]), float(ref.t[-1]),
                      ref.h, ws=ws, fall_height=fall_height, status_messages=STATUS_MESSAGES,

@@ -19,7 +19,7 @@ def short(subject_inverse):
 def test_case2_tracks_a_short_window(short):
     subject, ref = short
     feet = default_feet(subject.model)
-    res = simulate_case(subject, ref, feet, 2)
+    res = simulate_case(subject.model, ref, feet, 2)
     assert res.completed
     assert res.traj.t[-1] == pytest.approx(ref.t[-1])
     rmse = point_rmse(subject.model, ref.z, res.traj.z)
