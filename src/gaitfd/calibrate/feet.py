@@ -32,6 +32,16 @@ balancing factor is ≈ 10 (1 N·m weighs like 10 N: the moment as a force at th
 arm). The literal ×100 (``WEIGHTS_PAPER``) makes the fit almost all moment: on subject01 it buys
 0.7 N·m of moment RMSE for ≈ 27 N more normal-force RMSE.
 
+What it achieves on the shipped subject01 (default budget, any seed): normal-force RMSE ≈ 160 N
+per foot (22.5 % of body weight), tangential ≈ 107 N, ankle moment ≈ 29 N·m; 10 % BW is out of
+reach for *any* sole with Table 1's law along this reference motion (the GA is not the limit: a
+Powell / Nelder–Mead polish finds the same optima to 0.2 %). Fitting the normal force alone gives
+≈ 125 N. What limits it: (1) the damping term a_h V v_cn with the reference foot velocities (with
+a_h = 0 the normal-only optimum is ≈ 95 N); (2) in mid-stance the reference foot rotates at
+≈ −0.3 rad/s about an almost still ankle, so the sole slides back at 2.5–3 cm/s and the friction
+law (v_s = 0.034 m/s) pushes forward by 130–200 N whatever the sole (tangential RMSE ≳ 100 N); (3)
+at 800 N one millimetre of penetration is ≈ 60 N, finer than marker-based foot kinematics.
+
 Speed: the frames of every sample (``_frames``/``_frame_velocities``) are computed once per trial;
 a candidate only changes the sole polygon, obtained as B·ȳ (the natural cubic spline is linear in
 its ordinates: B is the spline's basis sampled at the kernels' sole points, equal to

@@ -144,12 +144,14 @@ class _Progress:
         if show is None:
             show = sys.stderr.isatty()
         if show:
+            from rich.console import Console
             from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                                        TimeElapsedColumn, TimeRemainingColumn)
             self.bar = Progress(
                 TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                 TextColumn("gen · best {task.fields[best]}"), TimeElapsedColumn(),
-                TextColumn("ETA"), TimeRemainingColumn(), transient=False)
+                TextColumn("ETA"), TimeRemainingColumn(), console=Console(stderr=True),
+                transient=False)
             self.task = self.bar.add_task(label, total=total, completed=done, best="–")
             self.bar.start()
 
