@@ -6,7 +6,9 @@ Exit codes: 0 ok; 2 bad input or usage (one line naming the file or key); 3 a si
 
 from __future__ import annotations
 
+import _thread
 import argparse
+import os
 import signal
 import sys
 import time
@@ -54,6 +56,36 @@ def _sim_args(p):
     p.add_argument("--step-ms", type=float, default=1.0, help="integration step in ms (default 1)")
 
 
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
+    return v
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+    return v
+
+
+def _opt_args(p, budgets=True):
+    if budgets:
+        p.add_argument("--generations", type=_positive_int, help="generations (default: the optimiser's budget)")
+        p.add_argument("--popsize", type=_positive_int, help="population size (default: the optimiser's)")
+    p.add_argument("--seed", type=_seed, default=0, help="random seed (default 0): same seed, same result")
+    p.add_argument("--workers", type=_positive_int, default=None, help="local worker processes (default: all cores)")
+    p.add_argument("--scheduler", metavar="ADDR", help="a Dask scheduler address (tcp://host:port) to evaluate populations on")
+    p.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="gaitfd", description="Underactuated control-based forward dynamics of captured gait.")
     ap.add_argument("--version", action="version", version=f"gaitfd {__version__}")
@@ -67,6 +99,24 @@ def build_parser() -> argparse.ArgumentParser:
     _trial_arg(p)
     _common(p)
     _sim_args(p)
+
+    p = sub.add_parser("calibrate-feet", help="fit the soles to the consistent ground reactions (GA)")
+    _trial_arg(p)
+    _common(p)
+    _opt_args(p)
+
+    p = sub.add_parser("tune-weights", help="tune the case-2 output weights (CMA-ES)")
+    _trial_arg(p)
+    _common(p)
+    _opt_args(p)
+    p.add_argument("--feet", metavar="FILE", help="feet.toml (default: the trial's [calibration] feet)")
+
+    p = sub.add_parser("run", help="the whole pipeline: inverse, feet, weights, cases 1-3, report")
+    _trial_arg(p)
+    _common(p)
+    _opt_args(p, budgets=False)
+    p.add_argument("--cases", type=_cases, default=[1, 2, 3], help="cases to run, e.g. 1,2,3 (default all)")
+    p.add_argument("--step-ms", type=float, default=1.0, help="integration step in ms (default 1)")
 
     p = sub.add_parser("report", help="rebuild figures and report.html from a results folder")
     p.add_argument("dir", metavar="DIR", help="a results folder written by simulate or run")
@@ -87,12 +137,13 @@ def _load(trial_arg):
 
 
 def _subject(args, rep):
-    from .subject import prepare_subject
+    from .subject import check_inputs, prepare_subject
 
-    with rep.stage("loading the trial"):
+    with rep.stage("loading the trial"):  # every input check happens here, before any work
         trial = _load(args.trial)
+        checked = check_inputs(trial)
     with rep.stage("model and inverse kinematics"):
-        subject = prepare_subject(trial)
+        subject = prepare_subject(trial, checked)
     return subject
 
 
@@ -167,7 +218,8 @@ def _calibration(args, spec, rep):
     return feet, feet_path, weights, w_path
 
 
-def simulate_all(args, rep, out, subject, inv, feet, weights, settings, extra_summary=None):
+def simulate_all(args, rep, out, subject, inv, feet, weights, settings, extra_summary=None,
+                 write_calibration=True):
     """Run the cases, write every file, figures and the report; returns the exit code."""
     from . import outputs
     from .analysis.metrics import case_metrics
@@ -189,7 +241,7 @@ def simulate_all(args, rep, out, subject, inv, feet, weights, settings, extra_su
     for k in args.cases:
         span = float(ref.t[-1] - ref.t[0])
         with rep.bar(f"case {k}: {CASES[k]}", span, "s") as update:
-            res = simulate_case(subject, ref, feet, k, weights, progress=lambda t: update(t - ref.t[0]))
+            res = simulate_case(subject.model, ref, feet, k, weights, progress=lambda t: update(t - ref.t[0]))
         results[k] = res
         tr = res.traj
         state = "completed" if tr.completed else f"FAILED at t = {tr.failure_time_s:.3f} s ({tr.failure_reason})"
@@ -206,9 +258,10 @@ def simulate_all(args, rep, out, subject, inv, feet, weights, settings, extra_su
         outputs.write_id(out / "id.sto", inv, model)
         outputs.write_grf(out / "grf.sto", inv)
         write_model_toml(out / "model.toml", model)
-        write_feet_toml(out / "feet.toml", feet, ["the feet used by this run"])
-        if weights is not None:
-            write_weights_toml(out / "weights.toml", weights, comments=["the case-2 weights used by this run"])
+        if write_calibration:
+            write_feet_toml(out / "feet.toml", feet, ["the feet used by this run"])
+            if weights is not None:
+                write_weights_toml(out / "weights.toml", weights, comments=["the case-2 weights used by this run"])
         write_reference_files(out, model, ref)
         for r in results.values():
             write_case_files(out, model, r)
@@ -228,13 +281,15 @@ def cmd_simulate(args, rep) -> int:
     from .inverse import run_inverse
 
     out = outputs.prepare_out_dir(args.out, args.force)
+    from .subject import check_inputs, prepare_subject
+
     with rep.stage("loading the trial"):
         trial = _load(args.trial)
+        checked = check_inputs(trial)
     feet, feet_path, weights, w_path = _calibration(args, trial.spec, rep)
-    from .subject import prepare_subject
 
     with rep.stage("model and inverse kinematics"):
-        subject = prepare_subject(trial)
+        subject = prepare_subject(trial, checked)
     with rep.stage("inverse dynamics and consistent ground reactions"):
         inv = run_inverse(subject)
     settings = {"cases": args.cases, "step_ms": args.step_ms, "feet": str(feet_path) if feet_path else "default",
@@ -255,38 +310,110 @@ def cmd_report(args, rep) -> int:
     return 0
 
 
-COMMANDS = {"inverse": cmd_inverse, "simulate": cmd_simulate, "report": cmd_report, "model": cmd_model}
+def _pipeline(name):
+    def run(args, rep):
+        from . import pipeline
+
+        return getattr(pipeline, name)(args, rep)
+    return run
+
+
+COMMANDS = {"inverse": cmd_inverse, "simulate": cmd_simulate, "report": cmd_report, "model": cmd_model,
+            "calibrate-feet": _pipeline("cmd_calibrate_feet"), "tune-weights": _pipeline("cmd_tune_weights"),
+            "run": _pipeline("cmd_run")}
+
+
+_sigint_seen = False
+
+
+def _on_sigint(signum, frame):
+    """SIGINT → KeyboardInterrupt (as Python's default), remembering that it came: a library may
+    turn the KeyboardInterrupt into another error (an import interrupted in C code gives
+    ``ImportError: initialization failed``, a class body ``RuntimeError: Error calling
+    __set_name__``), and that is still an interruption, not a bug."""
+    global _sigint_seen
+    _sigint_seen = True
+    raise KeyboardInterrupt
+
+
+def _unraisable(hook_args, _default=sys.unraisablehook):
+    """A KeyboardInterrupt raised where Python can only print it ("Exception ignored in" a
+    weakref callback, e.g. the import lock's, or a __del__) is delivered again, to the main code."""
+    if isinstance(hook_args.exc_value, KeyboardInterrupt):
+        _thread.interrupt_main()
+        return
+    _default(hook_args)
+
+
+def _interrupted(argv) -> int:
+    sys.stderr.write("gaitfd: interrupted (files already written are complete; nothing is half-written)\n")
+    if argv is None:
+        # run as the command: exit now with the documented code. A plain return can end as a
+        # death by SIGINT (exit -2) when the interrupt went through code run by PyRun_* during an
+        # import (CPython then re-raises SIGINT at exit). Files are written atomically and the
+        # temporary ones were removed while unwinding: nothing is left to clean up.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(130)
+    return 130
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
-    from .progress import Reporter
-
-    rep = Reporter(quiet=getattr(args, "quiet", False))
-    debug = getattr(args, "debug", False)
-    if not debug:
-        warnings.simplefilter("default")
-        warnings.showwarning = lambda msg, *a, **k: rep.info(f"gaitfd: warning: {msg}")
+    global _sigint_seen
+    _sigint_seen = False
+    # Ctrl-C / SIGINT always interrupts cleanly, also when started in the background by a shell
+    # that set SIGINT to "ignore" (a `kill -INT` would otherwise be lost).
     try:
+        previous = signal.signal(signal.SIGINT, _on_sigint)
+    except ValueError:  # not the main thread (called as a library): leave signals alone
+        previous = None
+    previous_hook, sys.unraisablehook = sys.unraisablehook, _unraisable
+    debug = False
+    try:
+        args = build_parser().parse_args(argv)
+        from .progress import Reporter
+
+        rep = Reporter(quiet=getattr(args, "quiet", False))
+        debug = getattr(args, "debug", False)
+        if not debug:
+            warnings.simplefilter("default")
+            warnings.showwarning = lambda msg, *a, **k: rep.info(f"gaitfd: warning: {msg}")
         return COMMANDS[args.command](args, rep)
+    except KeyboardInterrupt:
+        return _interrupted(argv)
     except UserError as e:
+        if _sigint_seen:
+            return _interrupted(argv)
         if debug:
             raise
         sys.stderr.write(f"gaitfd: error: {e.line()}\n")
         return 2
     except SimulationFailed as e:
+        if _sigint_seen:
+            return _interrupted(argv)
         if debug:
             raise
         sys.stderr.write(f"gaitfd: simulation failed at t = {e.time_s:.3f} s: {e.reason} (partial results written)\n")
         return 3
-    except KeyboardInterrupt:
-        sys.stderr.write("gaitfd: interrupted (files already written are complete; nothing is half-written)\n")
-        return 130
     except Exception as e:  # a bug
+        if _sigint_seen:  # a KeyboardInterrupt that a library turned into another error
+            return _interrupted(argv)
         if debug:
             raise
         sys.stderr.write(f"gaitfd: internal error: {type(e).__name__}: {e} (run with --debug for the traceback; please report it)\n")
         return 1
+    finally:
+        if argv is None:  # run as the command: its work is over (or its one line printed), and a
+            # Ctrl-C during the interpreter's shutdown must not kill it silently or print a traceback
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        else:
+            sys.unraisablehook = previous_hook
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
 
 
 if __name__ == "__main__":

@@ -114,7 +114,9 @@ def case_selection(model, case: int, weights: np.ndarray | None):
 
 
 def ctc_params(model, feet: Feet, ref: Reference, case: int, weights, gains: Gains,
-               u_max: float = 5e3, f_max_bw: float = 10.0) -> tuple:
+               u_max: float = 5e3, f_max_bw: float = 10.0, grf_ramp_bw: float = 0.1) -> tuple:
+    """The controller's parameter tuple. grf_ramp_bw: case 3's reaction rows of a foot are weighted
+    by min(1, f_n / (grf_ramp_bw · body weight))², so they fade in and out with the contact."""
     sel, w, n2 = case_selection(model, case, weights)
     fa = feet_arrays(model, feet)
     f_max = f_max_bw * model.total_mass * model.gravity
@@ -123,7 +125,8 @@ def ctc_params(model, feet: Feet, ref: Reference, case: int, weights, gains: Gai
             c(fa.seg, dtype=np.int64), c(fa.poly, dtype=float), c(fa.params, dtype=float),
             c(sel, dtype=np.int64), c(w, dtype=float), float(gains.cp), float(gains.cv_value),
             float(gains.kp), float(ref.t[0]), ref.h, c(ref.z), c(ref.zd), c(ref.zdd), c(ref.y2),
-            c(ref.y2d), int(n2), float(u_max), float(f_max))
+            c(ref.y2d), int(n2), float(u_max), float(f_max),
+            float(grf_ramp_bw * model.total_mass * model.gravity))
 
 
 def simulate_case(model, ref: Reference, feet: Feet, case: int, weights=None,

@@ -4,8 +4,10 @@ z(t) with analytic derivatives."""
 
 from __future__ import annotations
 
+import difflib
 import warnings
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -73,35 +75,95 @@ def _window(trial: Trial, forces: PreparedForces, markers: MarkerData) -> tuple[
     t_hi = min(forces.valid_end_s, float(markers.time[-1]))
     start, end = spec.window_start_s, spec.window_end_s
     if start is None or end is None:
-        auto = default_window(forces.events, t_lo, t_hi)
+        try:
+            auto = default_window(forces.events, t_lo, t_hi)
+        except UserError as e:  # name the trial file, as every other window message does
+            raise UserError(f"{spec.path}: window", e.what, e.hint) from None
         start = auto[0] if start is None else start
         end = auto[1] if end is None else end
     if not (t_lo - 1e-9 <= start < end <= t_hi + 1e-9):
+        src = trial.forces.source.name if trial.forces.source is not None else "the force file"
         raise UserError(f"{spec.path}: window", f"{start:.3f}–{end:.3f} s is not inside the span "
-                        f"{t_lo:.3f}–{t_hi:.3f} s where markers and forces exist",
+                        f"{t_lo:.3f}–{t_hi:.3f} s where markers and forces exist (forces: {src}, "
+                        f"valid {forces.valid_start_s:.3f}–{forces.valid_end_s:.3f} s)",
                         "set [window] start_s < end_s inside that span")
     return float(start), float(end)
 
 
-def prepare_subject(trial: Trial) -> Subject:
-    """Build the model and the captured motion of a loaded trial (no output is written)."""
+def _check_markers(mmap: MarkerMap, static: MarkerData, motion: MarkerData) -> None:
+    """Every marker the map names must be in the static trial (landmark definitions and clusters)
+    and every cluster marker in the motion, each with data in some frame (a marker left empty in
+    every frame would make its landmark NaN, silently)."""
+    need_static, need_motion = {}, {}
+    for name, lm in mmap.landmarks.items():
+        st = lm.static
+        for m in (*st.get("mid", ()), *st.get("asis", ()), *st.get("sacral", ())):
+            need_static.setdefault(m, name)
+        for cluster in lm.clusters:
+            for m in cluster:
+                need_static.setdefault(m, name)
+                need_motion.setdefault(m, name)
+    map_name = Path(mmap.source).name
+    for data, needed in ((static, need_static), (motion, need_motion)):
+        where = str(data.source or "markers")
+        for m, landmark in needed.items():
+            if m not in data.names:
+                unused = [n for n in data.names if n not in needed]
+                near = difflib.get_close_matches(m, unused, n=1)
+                raise UserError(where, f"marker {m!r} (needed for {landmark}) is absent",
+                                (f"did you mean {near[0]!r}? " if near else "")
+                                + f"check the marker map {map_name} or the marker file")
+            if not np.isfinite(data.marker(m)).any():
+                raise UserError(where, f"marker {m!r} (needed for {landmark}) has no data in any frame",
+                                "every marker the marker map names must be captured")
+
+
+@dataclass(frozen=True)
+class CheckedInputs:
+    """What :func:`check_inputs` found (reused by :func:`prepare_subject`): the marker map, the
+    static pose used, its landmarks, the landmark trajectories, the prepared forces, the window."""
+
+    mmap: MarkerMap
+    static: MarkerData
+    static_lm: dict[str, np.ndarray]
+    motion_lm: dict[str, np.ndarray]
+    forces: PreparedForces
+    window: tuple[float, float]
+
+
+def check_inputs(trial: Trial) -> CheckedInputs:
+    """The cheap first part of :func:`prepare_subject`: everything that can be wrong with the
+    user's input (marker map, the markers it needs, forces against the window) raises a
+    ``UserError`` here, in well under a second, before any IK or output."""
+    spec = trial.spec
+    mmap = load_marker_map(spec.marker_map_path if spec.marker_map_path else spec.marker_map)
+    markers = trial.markers
+    static = trial.static if trial.static is not None else markers
+    _check_markers(mmap, static, markers)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN frames of missing markers
+        slm = static_landmarks(mmap, static)
+        mlm = motion_landmarks(mmap, static, markers, slm)
+    speed = "auto" if spec.treadmill_speed_mps is None else spec.treadmill_speed_mps
+    forces = prepare_forces(trial.forces, markers, speed)
+    window = _window(trial, forces, markers)
+    return CheckedInputs(mmap, static, slm, mlm, forces, window)
+
+
+def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subject:
+    """Build the model and the captured motion of a loaded trial (no output is written).
+
+    ``checked``: the result of :func:`check_inputs` for this trial, when already computed.
+    """
     spec = trial.spec
     notes = []
-    mmap = load_marker_map(spec.marker_map_path if spec.marker_map_path else spec.marker_map)
+    c = checked if checked is not None else check_inputs(trial)
+    mmap, static, slm, mlm, forces, window = c.mmap, c.static, c.static_lm, c.motion_lm, c.forces, c.window
     for seg in missing_segments(mmap):
         msg = f"marker map {spec.marker_map}: segment {seg} has no landmarks; its joint stays neutral"
         warnings.warn(msg)
         notes.append(msg)
     markers = trial.markers
-    static = trial.static if trial.static is not None else markers
-    speed = "auto" if spec.treadmill_speed_mps is None else spec.treadmill_speed_mps
-    forces = prepare_forces(trial.forces, markers, speed)
-    window = _window(trial, forces, markers)
-
-    slm = static_landmarks(mmap, static)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN frames of missing markers
-        mlm = motion_landmarks(mmap, static, markers, slm)
     model, _ = build_subject_model(mmap, static, spec.mass_kg, spec.sex, forces.ground_y_m,
                                    spec.height_m, name=spec.name, motion_lm=mlm)
     t = np.asarray(markers.time, float)

@@ -53,7 +53,7 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
     """r = M z̈ − Q − Q_contact − B u(t, z, ż) with the CTC torques u (see module docstring).
 
     params = (parent, joint, mass, com, inertia, g, foot_seg, poly, cpar, sel, w, cp, cv, kp,
-              t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max)
+              t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max, grf_ramp)
     ws     = ctc_workspace(...) (status, M, Q, u, dws, wrench, ...).
 
     Solved without M⁻¹: the accelerations the joints can produce are exactly those with
@@ -62,7 +62,7 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
     after which u = (M z̈ − Q)[3:]. For case 1 the joint rows are met exactly (eq. 8).
     """
     (parent, joint, mass, com, inertia, g, foot_seg, poly, cpar, sel, w, cp, cv, kp,
-     t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max) = params
+     t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max, grf_ramp) = params
     (status, M, Q, u, dws, wrench, K, piv, rhs, sol, zr, zdr, zddr, y2r, y2dr, fgrad, dWdz,
      dWdzd, dQdz, dQdzd, Ja, y2, dy2z, dy2zd, c2) = ws
     nd = z.shape[0]
@@ -123,7 +123,11 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
                 acc -= dy2z[k, i] * zd[i]
             c2[k] = acc
         for k in range(n2):
-            wk = w[ny1 + k]
+            # a foot's reaction rows fade out as its own normal force drops below grf_ramp (N):
+            # the law's V^h has an infinite slope at first/last contact, which would otherwise
+            # make u jump (and Newton fail) at every heel strike and toe-off
+            ramp = y2[3 * (k // 3)] / grf_ramp
+            wk = w[ny1 + k] * (ramp * ramp if ramp < 1.0 else 1.0)
             for i in range(nd):
                 dki = dy2zd[k, i]
                 if dki != 0.0:

@@ -52,7 +52,7 @@ from gaitfd.errors import UserError
 from gaitfd.io.c3d import AXIS_MAPS, read_c3d
 from gaitfd.io.data import ForceData, MarkerData
 from gaitfd.io.external_loads import ForceColumns, load_forces, read_external_loads
-from gaitfd.io.sto import read_text_file
+from gaitfd.io.sto import read_sto, read_text_file
 from gaitfd.io.trc import read_trc
 
 DEFAULT_MAP = "opensim-gait"
@@ -410,6 +410,9 @@ def load_trial(spec: TrialSpec) -> Trial:
                        else spec.force_columns)
             forces = load_forces(spec.forces_file, columns)
     static = _read_markers(spec.static_file, spec) if spec.static_file is not None else None
+    for ref in (spec.reference_ik, spec.reference_id):  # read at the end of a run: check them now
+        if ref is not None:
+            read_sto(ref)
 
     t0, t1 = float(markers.time[0]), float(markers.time[-1])
     f0, f1 = float(forces.time[0]), float(forces.time[-1])
