@@ -6,7 +6,6 @@ Exit codes: 0 ok; 2 bad input or usage (one line naming the file or key); 3 a si
 
 from __future__ import annotations
 
-import _thread
 import argparse
 import os
 import signal
@@ -49,11 +48,29 @@ def _cases(text: str) -> list[int]:
     return cases
 
 
-def _sim_args(p):
+def _sim_args(p, files=True):
     p.add_argument("--cases", type=_cases, default=[1, 2, 3], help="cases to run, e.g. 1,2,3 (default all)")
-    p.add_argument("--feet", metavar="FILE", help="feet.toml (default: the trial's [calibration] feet)")
-    p.add_argument("--weights", metavar="FILE", help="weights.toml for case 2 (default: the trial's)")
+    if files:
+        p.add_argument("--feet", metavar="FILE", help="feet.toml (default: the trial's [calibration] feet)")
+        p.add_argument("--weights", metavar="FILE", help="weights.toml for case 2 (default: the trial's)")
     p.add_argument("--step-ms", type=float, default=1.0, help="integration step in ms (default 1)")
+    p.add_argument("--case3-grf-weights", type=_grf_weights, default=None, metavar="N,T,M",
+                   help="case 3's weights of the normal force, tangential force and moment rows, or 'paper' "
+                        "for the paper's literal 1e-3,1e-2,1e-2 (default: those × 1e-5, see gaitfd.simulate)")
+
+
+def _grf_weights(text: str):
+    from .simulate import PAPER_GRF_WEIGHTS
+
+    if text.strip().lower() == "paper":
+        return PAPER_GRF_WEIGHTS
+    try:
+        v = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give three numbers N,T,M or 'paper'") from None
+    if len(v) != 3 or any(not (x >= 0) for x in v):
+        raise argparse.ArgumentTypeError(f"{text!r}: give three numbers >= 0, or 'paper'")
+    return v
 
 
 def _positive_int(text: str) -> int:
@@ -115,8 +132,7 @@ def build_parser() -> argparse.ArgumentParser:
     _trial_arg(p)
     _common(p)
     _opt_args(p, budgets=False)
-    p.add_argument("--cases", type=_cases, default=[1, 2, 3], help="cases to run, e.g. 1,2,3 (default all)")
-    p.add_argument("--step-ms", type=float, default=1.0, help="integration step in ms (default 1)")
+    _sim_args(p, files=False)
 
     p = sub.add_parser("report", help="rebuild figures and report.html from a results folder")
     p.add_argument("dir", metavar="DIR", help="a results folder written by simulate or run")
@@ -241,7 +257,8 @@ def simulate_all(args, rep, out, subject, inv, feet, weights, settings, extra_su
     for k in args.cases:
         span = float(ref.t[-1] - ref.t[0])
         with rep.bar(f"case {k}: {CASES[k]}", span, "s") as update:
-            res = simulate_case(subject.model, ref, feet, k, weights, progress=lambda t: update(t - ref.t[0]))
+            res = simulate_case(subject.model, ref, feet, k, weights, progress=lambda t: update(t - ref.t[0]),
+                                grf_weights=args.case3_grf_weights)
         results[k] = res
         tr = res.traj
         state = "completed" if tr.completed else f"FAILED at t = {tr.failure_time_s:.3f} s ({tr.failure_reason})"
@@ -292,7 +309,10 @@ def cmd_simulate(args, rep) -> int:
         subject = prepare_subject(trial, checked)
     with rep.stage("inverse dynamics and consistent ground reactions"):
         inv = run_inverse(subject)
+    from .simulate import GRF_WEIGHTS
+
     settings = {"cases": args.cases, "step_ms": args.step_ms, "feet": str(feet_path) if feet_path else "default",
+                "case3_grf_weights": list(args.case3_grf_weights or GRF_WEIGHTS),
                 "weights": str(w_path) if w_path else "uniform", "gains": {"cp": 1e3, "cv": 2 * 1e3 ** 0.5, "kp": 1e3},
                 "trial_file": str(trial.spec.path)}
     return simulate_all(args, rep, out, subject, inv, feet, weights, settings)
@@ -337,11 +357,16 @@ def _on_sigint(signum, frame):
 
 
 def _unraisable(hook_args, _default=sys.unraisablehook):
-    """A KeyboardInterrupt raised where Python can only print it ("Exception ignored in" a
-    weakref callback, e.g. the import lock's, or a __del__) is delivered again, to the main code."""
-    if isinstance(hook_args.exc_value, KeyboardInterrupt):
-        _thread.interrupt_main()
-        return
+    """A KeyboardInterrupt raised where Python can only print it ("Exception ignored in" a weakref
+    callback such as the import lock's, or a __del__) is delivered again 10 ms later, to the main
+    code, instead of being printed and lost."""
+    if isinstance(hook_args.exc_value, KeyboardInterrupt) and hasattr(signal, "setitimer"):
+        try:
+            signal.signal(signal.SIGALRM, _on_sigint)
+            signal.setitimer(signal.ITIMER_REAL, 0.01)
+            return
+        except ValueError:  # not the main thread
+            pass
     _default(hook_args)
 
 
@@ -371,7 +396,8 @@ def main(argv=None) -> int:
         previous = signal.signal(signal.SIGINT, _on_sigint)
     except ValueError:  # not the main thread (called as a library): leave signals alone
         previous = None
-    previous_hook, sys.unraisablehook = sys.unraisablehook, _unraisable
+    if argv is None:  # run as the command (a library caller keeps its own hooks)
+        sys.unraisablehook = _unraisable
     debug = False
     try:
         args = build_parser().parse_args(argv)
@@ -410,10 +436,8 @@ def main(argv=None) -> int:
         if argv is None:  # run as the command: its work is over (or its one line printed), and a
             # Ctrl-C during the interpreter's shutdown must not kill it silently or print a traceback
             signal.signal(signal.SIGINT, signal.SIG_IGN)
-        else:
-            sys.unraisablehook = previous_hook
-            if previous is not None:
-                signal.signal(signal.SIGINT, previous)
+        elif previous is not None:
+            signal.signal(signal.SIGINT, previous)
 
 
 if __name__ == "__main__":

@@ -184,7 +184,10 @@ def cmd_run(args, rep) -> int:
     args.generations = args.popsize = None  # each optimiser's default budget
     feet = calibrate_feet_stage(args, rep, out, subject, inv, extra)
     weights = tune_weights_stage(args, rep, out, subject, inv, feet, extra)
+    from .simulate import GRF_WEIGHTS
+
     settings = {"cases": args.cases, "step_ms": args.step_ms, "seed": args.seed, "workers": args.workers,
+                "case3_grf_weights": list(args.case3_grf_weights or GRF_WEIGHTS),
                 "scheduler": args.scheduler, "feet": "calibrated (GA) in this run",
                 "weights": "tuned (CMA-ES) in this run", "gains": {"cp": 1e3, "cv": 2 * 1e3 ** 0.5, "kp": 1e3},
                 "trial_file": str(trial.spec.path)}

@@ -18,7 +18,15 @@ from .subject import Subject
 
 CASES = {1: "joint angles (eq. 8)", 2: "all 14 coordinates, weighted (eq. 9)",
          3: "14 coordinates + 6 ground reactions, weighted (eq. 9)"}
-GRF_WEIGHTS = (1e-3, 1e-2, 1e-2)  # case 3: normal force, tangential force, moment (per foot)
+# case 3: weights of the normal force, tangential force and moment rows (per foot). The paper's
+# values are PAPER_GRF_WEIGHTS "so that the 20 outputs have a similar order of magnitude"; here the
+# reaction rows are force *rates* (ŷ2 = ẏ2* + Kp (y2* − y2), N/s with Kp = 1e3 s⁻¹): a 10 N error
+# is a 1e4 N/s row, against 10 rad/s² for a 1 cm / 1° kinematic error under Cp = 1e3, so equal
+# contributions need the paper's weights × 1e-5 (the default). With the literal values the
+# reactions dominate: on subject01 the trunk pitches 58° forward and the run fails at 1.37 s,
+# the paper's own finding that case 3 "is far from following the motion" (its RMSE 0.48 m).
+PAPER_GRF_WEIGHTS = (1e-3, 1e-2, 1e-2)
+GRF_WEIGHTS = tuple(1e-5 * w for w in PAPER_GRF_WEIGHTS)
 
 
 @dataclass(frozen=True)
@@ -98,8 +106,9 @@ def build_reference(subject: Subject, inverse: InverseResult, window, h: float) 
     return Reference(t, z, zd, zdd, y2, y2d)
 
 
-def case_selection(model, case: int, weights: np.ndarray | None):
-    """(sel coordinate indices, weights (ny,), n2) for a case."""
+def case_selection(model, case: int, weights: np.ndarray | None, grf_weights=None):
+    """(sel coordinate indices, weights (ny,), n2) for a case; grf_weights: case 3's (normal,
+    tangential, moment) row weights (default GRF_WEIGHTS)."""
     nd = model.ndof
     if case == 1:
         return np.arange(3, nd), np.ones(nd - 3), 0
@@ -109,15 +118,19 @@ def case_selection(model, case: int, weights: np.ndarray | None):
     if case == 2:
         return np.arange(nd), w, 0
     if case == 3:
-        return np.arange(nd), np.r_[np.ones(nd), np.tile(GRF_WEIGHTS, 2)], N_GRF
+        gw = GRF_WEIGHTS if grf_weights is None else tuple(float(v) for v in grf_weights)
+        if len(gw) != 3 or not all(np.isfinite(v) and v >= 0 for v in gw):
+            raise UserError("--case3-grf-weights", f"need 3 weights >= 0, got {grf_weights}", "e.g. 1e-8,1e-7,1e-7")
+        return np.arange(nd), np.r_[np.ones(nd), np.tile(gw, 2)], N_GRF
     raise UserError("--cases", f"unknown case {case}", "cases are 1, 2 and 3")
 
 
 def ctc_params(model, feet: Feet, ref: Reference, case: int, weights, gains: Gains,
-               u_max: float = 5e3, f_max_bw: float = 10.0, grf_ramp_bw: float = 0.1) -> tuple:
+               u_max: float = 5e3, f_max_bw: float = 10.0, grf_ramp_bw: float = 0.1,
+               grf_weights=None) -> tuple:
     """The controller's parameter tuple. grf_ramp_bw: case 3's reaction rows of a foot are weighted
     by min(1, f_n / (grf_ramp_bw · body weight))², so they fade in and out with the contact."""
-    sel, w, n2 = case_selection(model, case, weights)
+    sel, w, n2 = case_selection(model, case, weights, grf_weights)
     fa = feet_arrays(model, feet)
     f_max = f_max_bw * model.total_mass * model.gravity
     c = np.ascontiguousarray
@@ -131,10 +144,10 @@ def ctc_params(model, feet: Feet, ref: Reference, case: int, weights, gains: Gai
 
 def simulate_case(model, ref: Reference, feet: Feet, case: int, weights=None,
                   gains: Gains = Gains(), fall_height: float = 0.4, progress=None,
-                  raise_on_failure: bool = False, warmup: bool = True) -> CaseResult:
+                  raise_on_failure: bool = False, warmup: bool = True, grf_weights=None) -> CaseResult:
     """Run one case on ``model`` from the reference state at ref.t[0] to ref.t[-1] (step ref.h)."""
-    params = ctc_params(model, feet, ref, case, weights, gains)
-    sel, _, n2 = case_selection(model, case, weights)
+    params = ctc_params(model, feet, ref, case, weights, gains, grf_weights=grf_weights)
+    sel, _, n2 = case_selection(model, case, weights, grf_weights)
     ws = ctc_workspace(model, len(sel), n2)
     if warmup:  # JIT warm-up (compiled code is cached on disk: this loads it) so wall_s is the loop's
         integrate(model, ctc_residual, params, ref.z[0], ref.zd[0], float(ref.t[0]), float(ref.t[2]),
