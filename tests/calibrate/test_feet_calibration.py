@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gaitfd.calibrate.feet import (WEIGHTS, calibrate_feet, feet_bounds, feet_cost,
+from gaitfd.calibrate.feet import (ABOVE_M, BELOW_M, WEIGHTS, calibrate_feet, feet_bounds, feet_cost,
                                    feet_objective, feet_vector, write_feet_result)
 from gaitfd.contact.foot import N_KNOTS, Feet, default_feet, feet_arrays, read_feet_toml
 from gaitfd.contact.volumetric import foot_wrenches
@@ -51,7 +51,7 @@ def test_bounds_bracket_the_default_sole(trial):
     b = feet_bounds(subject.model)
     assert b.x.shape == b.nominal.shape == (2, N_KNOTS)
     assert b.lower.shape == b.upper.shape == (2 * N_KNOTS,)
-    assert np.allclose(b.upper - b.lower, 0.07) and np.all(b.upper < 0)
+    assert np.allclose(b.upper - b.lower, BELOW_M + ABOVE_M) and np.all(b.upper < 0)
     d = feet_vector(default_feet(subject.model))
     assert np.all(b.lower < d) and np.all(d < b.upper)
     for f, side in enumerate("rl"):
@@ -77,10 +77,13 @@ def test_objective_matches_the_contact_facade_and_the_numpy_reference(trial):
     assert obj(np.full(20, np.nan)) == np.inf and obj(v[:10]) == np.inf
 
 
+WIDE = dict(below_m=0.04, above_m=0.03)  # the search space of the unconstrained GA
+
+
 def synthetic(subject, inverse):
-    """A known sole inside the bounds (8 mm below the heel–toe line, a rocker at both ends) and
-    the wrenches it produces along the reference motion."""
-    b = feet_bounds(subject.model)
+    """A known sole inside the wide bounds (8 mm below the heel–toe line, a rocker at both ends)
+    and the wrenches it produces along the reference motion."""
+    b = feet_bounds(subject.model, **WIDE)
     u = np.linspace(-1.0, 1.0, N_KNOTS)
     y = (b.nominal - 0.008 + 0.012 * u ** 4).ravel()
     y[N_KNOTS:] += 0.002
@@ -93,11 +96,12 @@ def synthetic(subject, inverse):
 def test_ga_recovers_a_known_sole(trial):
     subject, inverse = trial
     y_true, target = synthetic(subject, inverse)
-    obj = feet_objective(subject, inverse, target=target)
+    wide = feet_bounds(subject.model, **WIDE)
+    obj = feet_objective(subject, inverse, target=target, bounds=wide)
     assert obj(y_true) < 1e-6
     start = obj.rmse(feet_vector(default_feet(subject.model)))
     cal = calibrate_feet(subject, inverse, generations=80, popsize=50, seed=0, workers=1,
-                         target=target, progress=False)
+                         target=target, progress=False, bounds=wide)
     assert np.all(np.diff(cal.history) <= 0) and cal.cost == cal.history[-1]
     bw = cal.body_weight_N
     for f, side in enumerate("rl"):
@@ -127,11 +131,12 @@ def test_ga_recovers_a_known_sole(trial):
 
 def test_calibration_beats_the_default_sole_on_subject01(trial):
     subject, inverse = trial
-    obj = feet_objective(subject, inverse)
+    wide = feet_bounds(subject.model, **WIDE)
+    obj = feet_objective(subject, inverse, bounds=wide)
     d = feet_vector(default_feet(subject.model))
     default_normal = np.sqrt(np.mean(obj.rmse(d)[:, 0] ** 2))      # ≈ 320 N
     cal = calibrate_feet(subject, inverse, generations=15, popsize=30, seed=2, workers=1,
-                         progress=False)
+                         progress=False, bounds=wide)
     assert cal.cost < 0.8 * obj(d)
     assert cal.grf_rmse_N["normal"] < 0.7 * default_normal
     s = cal.summary()

@@ -3,10 +3,19 @@
 Design variables: the 10 sole ordinates ȳᵢ of each foot (20: right ȳ₁…ȳ₁₀, then left), at fixed
 abscissae x̄ᵢ equally spaced from the model's heel point to its toe point (the default sole's,
 ``gaitfd.contact.foot.default_foot_shape``). Bounds: around the straight heel–toe line of the
-default sole (the heel and toe points' height, ≈ 0.10 m below the ankle), ``below_m`` = 4 cm lower
-(deeper into the ground than any stance of the shipped trial needs: a sole 1 cm into the ground
-along 0.2 m already carries ≈ 1 body weight with Table 1's law) to ``above_m`` = 3 cm higher (a
-foot that barely touches). The sole stays below the ankle (ȳ < 0) for any point in the bounds.
+default sole (the heel and toe points' height, ≈ 0.10 m below the ankle: the footprint of the static
+standing pose, foot flat on the ground), ``below_m`` = 3 mm lower to ``above_m`` = 2 cm higher. The
+sole may not reach more than a few millimetres below the standing footprint (soft tissue and shoe
+compression), but may rise anywhere (a foot that barely touches). The sole stays below the ankle
+(ȳ < 0) for any point in the bounds.
+
+Why such a tight lower bound: along the reference motion the rigid-foot model cannot bend the shoe,
+so the unconstrained fit (4 cm below, 3 cm above) lowers the toe by 2–2.5 cm and makes bumps to
+produce push-off forces at the reference kinematics. It fits the reference better (normal-force RMSE
+≈ 160 N against ≈ 230 N here) but *simulates* worse than the flat default sole: on subject01 case 2
+RMSE 0.022 m against 0.0135 m, left heel-strike peaks of 1.5 kN. With the physical bound the
+simulation improves on the default sole instead (case 1 / 2 / 3: 0.0133 / 0.0123 / 0.0107 m; vertical
+GRF RMSE vs measured 66 / 96 N right / left, against 88 / 94 N), which is what the soles are for.
 
 Cost: along the *reference* motion (kinematics only, no simulation) on the inverse stage's force
 samples inside the analysis window, each foot's contact-model reaction (``_add_contact_forces``,
@@ -32,8 +41,9 @@ balancing factor is ≈ 10 (1 N·m weighs like 10 N: the moment as a force at th
 arm). The literal ×100 (``WEIGHTS_PAPER``) makes the fit almost all moment: on subject01 it buys
 0.7 N·m of moment RMSE for ≈ 27 N more normal-force RMSE.
 
-What it achieves on the shipped subject01 (default budget, any seed): normal-force RMSE ≈ 160 N
-per foot (22.5 % of body weight), tangential ≈ 107 N, ankle moment ≈ 29 N·m; 10 % BW is out of
+What it achieves on the shipped subject01 along the reference motion: with the wide bounds and the
+default budget, normal-force RMSE ≈ 160 N per foot (22.5 % of body weight), tangential ≈ 107 N,
+ankle moment ≈ 29 N·m (with the default tight bounds: ≈ 265 / 195 N normal); 10 % BW is out of
 reach for *any* sole with Table 1's law along this reference motion (the GA is not the limit: a
 Powell / Nelder–Mead polish finds the same optima to 0.2 %). Fitting the normal force alone gives
 ≈ 125 N. What limits it: (1) the damping term a_h V v_cn with the reference foot velocities (with
@@ -71,8 +81,8 @@ from .parallel import Evaluator
 
 log = logging.getLogger("gaitfd.calibrate")
 
-BELOW_M = 0.04              # lower bound: this much below the default heel–toe line
-ABOVE_M = 0.03              # upper bound: this much above it
+BELOW_M = 0.003             # lower bound: this much below the default heel–toe line
+ABOVE_M = 0.02              # upper bound: this much above it
 WEIGHTS = (1.0, 1.0, 10.0)        # normal N, tangential N, moment about the ankle N·m
 WEIGHTS_PAPER = (1.0, 1.0, 100.0)  # the paper's literal factor (see the module docstring)
 COMPONENTS = ("normal", "tangential", "moment")

@@ -25,7 +25,7 @@ from .optimize import OptimizeResult, minimize
 from .parallel import Evaluator
 
 LOG_BOUND = np.log(100.0)
-GENERATIONS = 24
+GENERATIONS = 40
 POPSIZE = 12
 SIGMA0 = 1.0
 FAIL_BASE_M, FAIL_SLOPE_M = 0.1, 0.5
