@@ -436,6 +436,8 @@ def main(argv=None) -> int:
         if argv is None:  # run as the command: its work is over (or its one line printed), and a
             # Ctrl-C during the interpreter's shutdown must not kill it silently or print a traceback
             signal.signal(signal.SIGINT, signal.SIG_IGN)
+            if hasattr(signal, "setitimer"):  # nor a re-delivery still pending (_unraisable)
+                signal.setitimer(signal.ITIMER_REAL, 0)
         elif previous is not None:
             signal.signal(signal.SIGINT, previous)
 
