@@ -15,7 +15,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	@touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/gaitfd simulate --out out/demo --force
+	$(BIN)/gaitfd run --out out/demo --seed 1 --force
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
