@@ -29,5 +29,7 @@ def test_inverse_torques_drive_the_captured_motion(subject_inverse, span_s, tol_
     assert err[:, 2:].max() < tol_rad, err[:, 2:].max()
     # and without the ground reactions the model leaves the captured motion at once (the test can fail)
     params0 = pd_params(model, ff_t=ff_t, ff=inv.tau_consistent[sel])
-    tr0 = integrate(model, pd_residual, params0, z0[0], zd0[0], t0, t0 + span_s, 1e-3, fall_height=None)
-    assert np.abs(tr0.z[:, 1] - zr[:, 1]).max() > 10 * tol_m
+    tr0 = integrate(model, pd_residual, params0, z0[0], zd0[0], t0, t0 + span_s, 1e-3, fall_height=None,
+                    raise_on_failure=False)
+    n0 = len(tr0.t)
+    assert np.abs(tr0.z[:, 1] - zr[:n0, 1]).max() > 10 * tol_m
