@@ -161,6 +161,9 @@ class _Progress:
             return
         elapsed = time.perf_counter() - self.t0
         run = generation - self.done0
+        step = max(1, self.total // 10)  # about ten log lines per run, plus the last generation
+        if generation % step and generation != self.total and run != 1:
+            return
         eta = elapsed / run * (self.total - generation) if run > 0 else float("nan")
         log.info("%s: generation %d/%d, best cost %.6g, %d evaluations, %.1f s elapsed, "
                  "ETA %.0f s", self.label, generation, self.total, best, evaluations, elapsed, eta)
