@@ -153,8 +153,8 @@ def point_jacobian(model: Model, z, seg: int, local) -> np.ndarray:
     return J
 
 
-def point_velocity(model: Model, z, zd, seg: int, local) -> np.ndarray:
-    """World velocity (2,) m/s of a local point of segment ``seg``."""
+def _velocity_state(model: Model, z, zd, seg: int, local):
+    """(zd, vorigin, v): checked ż, the frame-origin velocities and the point's velocity (2,) m/s."""
     z = _check_state(model, z)
     zd = _check_state(model, zd, "zd")
     theta, origin = frames(model, z)
@@ -163,19 +163,17 @@ def point_velocity(model: Model, z, zd, seg: int, local) -> np.ndarray:
     _frame_velocities(model.parent, model.joint, theta, zd, omega, vorigin)
     v = np.empty(2)
     _point_velocity(theta, origin, omega, vorigin, int(seg), float(local[0]), float(local[1]), v)
-    return v
+    return zd, vorigin, v
+
+
+def point_velocity(model: Model, z, zd, seg: int, local) -> np.ndarray:
+    """World velocity (2,) m/s of a local point of segment ``seg``."""
+    return _velocity_state(model, z, zd, seg, local)[2]
 
 
 def point_jdot_zd(model: Model, z, zd, seg: int, local) -> np.ndarray:
     """(dJ/dt) ż (2,) m/s² for a local point of segment ``seg`` (its acceleration when z̈ = 0)."""
-    z = _check_state(model, z)
-    zd = _check_state(model, zd, "zd")
-    theta, origin = frames(model, z)
-    omega = np.empty(model.nseg)
-    vorigin = np.empty((model.nseg, 2))
-    _frame_velocities(model.parent, model.joint, theta, zd, omega, vorigin)
-    v = np.empty(2)
-    _point_velocity(theta, origin, omega, vorigin, int(seg), float(local[0]), float(local[1]), v)
+    zd, vorigin, v = _velocity_state(model, z, zd, seg, local)
     out = np.empty(2)
     _point_jdot_zd(model.parent, vorigin, zd, int(seg), v[0], v[1], out)
     return out
