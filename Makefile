@@ -15,6 +15,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	@touch $(STAMP)
 
 demo: $(STAMP)
+	mkdir -p out
 	$(BIN)/gaitfd run --out out/demo --seed 1 --force
 
 test: $(STAMP)
