@@ -261,6 +261,13 @@ def simulate_all(args, rep, out, subject, inv, feet, weights, settings, extra_su
         rep.info(f"  case {k}: {state}; loop {res.wall_s:.2f} s for {tr.t[-1] - tr.t[0]:.3f} s simulated")
     summary = outputs.inverse_summary(subject, inv)
     summary.update(extra_summary or {})
+    if "feet" not in summary:  # how well the soles used reproduce the consistent reactions along the captured motion
+        from .calibrate.feet import feet_objective, feet_report, feet_vector
+
+        bw = model.total_mass * model.gravity
+        fit = feet_report(feet_objective(subject, inv, params=feet.params), feet_vector(feet), bw)
+        summary["feet"] = {**fit, "normal_rmse_pct_bw": 100 * fit["grf_rmse_N"]["normal"] / bw,
+                           "note": "contact model along the captured motion vs the motion-consistent reactions"}
     summary["cases"] = {str(k): case_metrics(model, feet, ref, r, inv.measured, inv.consistent,
                                              inv.tau_consistent, inv.time) for k, r in results.items()}
     summary["settings"] = settings
