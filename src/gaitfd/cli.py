@@ -10,9 +10,7 @@ import argparse
 import os
 import signal
 import sys
-import time
 import warnings
-from pathlib import Path
 
 from . import __version__
 from .errors import SimulationFailed, UserError
@@ -141,207 +139,16 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _load(trial_arg):
-    from .io.trial import default_trial_path, load_trial, load_trial_spec
-
-    path = Path(trial_arg) if trial_arg else default_trial_path()
-    return load_trial(load_trial_spec(path))
-
-
-def _subject(args, rep):
-    from .subject import check_inputs, prepare_subject
-
-    with rep.stage("loading the trial"):  # every input check happens here, before any work
-        trial = _load(args.trial)
-        checked = check_inputs(trial)
-    with rep.stage("model and inverse kinematics"):
-        subject = prepare_subject(trial, checked)
-    return subject
-
-
-def cmd_model(args, rep) -> int:
-    from .model.io import format_model_table, write_model_toml
-
-    subject = _subject(args, rep)
-    print(format_model_table(subject.model))
-    if args.write:
-        write_model_toml(args.write, subject.model)
-        rep.info(f"model written to {args.write}")
-    return 0
-
-
-def cmd_inverse(args, rep) -> int:
-    from . import outputs
-    from .inverse import run_inverse
-
-    out = outputs.prepare_out_dir(args.out, args.force)
-    subject = _subject(args, rep)
-    with rep.stage("inverse dynamics and consistent ground reactions"):
-        inv = run_inverse(subject)
-    summary = outputs.inverse_summary(subject, inv)
-    with rep.stage("writing results"):
-        outputs.make_out_dir(out)
-        from .model.io import write_model_toml
-
-        outputs.write_ik(out / "ik.sto", subject)
-        outputs.write_id(out / "id.sto", inv, subject.model)
-        outputs.write_grf(out / "grf.sto", inv)
-        write_model_toml(out / "model.toml", subject.model)
-        outputs.inverse_figures(out, subject, inv)
-        outputs.write_json(out / "summary.json", summary)
-    _print_inverse_summary(rep, summary, out)
-    return 0
-
-
-def _print_inverse_summary(rep, s, out):
-    ik, idd = s["ik"], s["inverse_dynamics"]
-    lines = [
-        f"trial {s['trial']}: window {s['window']['start_s']:.3f}–{s['window']['end_s']:.3f} s, "
-        f"belt speed {s['belt_speed_mps']:.3f} m/s",
-        f"IK: mean marker RMSE {100 * ik['mean_marker_rmse_m']:.2f} cm, landmarks {100 * ik['mean_landmark_rmse_m']:.2f} cm",
-        "ID residuals (RMS, measured forces): "
-        f"x {idd['residual_rms']['x_force_N']:.1f} N, y {idd['residual_rms']['y_force_N']:.1f} N, "
-        f"trunk {idd['residual_rms']['trunk_moment_Nm']:.1f} N·m; after correction "
-        f"max {max(idd['residual_after_correction_max_abs'].values()):.1e}",
-        "peak moments (N·m): " + ", ".join(f"{k} {v:.0f}" for k, v in idd["joint_moment_peak_Nm"].items()
-                                         if k[2:] in ("hip", "knee", "ankle")),
-    ]
-    ref = s.get("reference", {})
-    if ref.get("id_vs_reference_window"):
-        lines.append("vs OpenSim ID (r): " + ", ".join(f"{k} {v['r']:.2f}" for k, v in ref["id_vs_reference_window"].items()))
-    lines.append(f"results in {out}/")
-    for line in lines:
-        rep.info(line)
-
-
-def _calibration(args, spec, rep):
-    """Feet and weights: command-line file, else the trial's [calibration], else defaults (warned)."""
-    from .contact.foot import read_feet_toml
-    from .control.weights import read_weights_toml
-
-    feet_path = Path(args.feet) if getattr(args, "feet", None) else spec.calibration_feet
-    w_path = Path(args.weights) if getattr(args, "weights", None) else spec.calibration_weights
-    feet = read_feet_toml(feet_path) if feet_path else None
-    weights = read_weights_toml(w_path) if w_path else None
-    if feet is None:
-        rep.info("gaitfd: warning: no calibrated feet (trial [calibration] feet or --feet): using default soles")
-    if weights is None:
-        rep.info("gaitfd: warning: no case-2 weights (trial [calibration] weights or --weights): using uniform weights")
-    return feet, feet_path, weights, w_path
-
-
-def simulate_all(args, rep, out, subject, inv, feet, weights, settings, extra_summary=None,
-                 write_calibration=True):
-    """Run the cases, write every file, figures and the report; returns the exit code."""
-    from . import outputs
-    from .analysis.metrics import case_metrics
-    from .case_outputs import rebuild_report, write_case_files, write_reference_files
-    from .contact.foot import default_feet, write_feet_toml
-    from .control.weights import write_weights_toml
-    from .model.io import write_model_toml
-    from .simulate import CASES, build_reference, simulate_case
-
-    model = subject.model
-    if feet is None:
-        feet = default_feet(model)
-    h = args.step_ms / 1000.0
-    if not (1e-5 <= h <= 0.02):
-        raise UserError("--step-ms", f"{args.step_ms} ms is outside 0.01–20 ms", "the default is 1 ms")
-    ref = build_reference(subject, inv, subject.window, h)
-    results = {}
-    t_wall = time.perf_counter()
-    for k in args.cases:
-        span = float(ref.t[-1] - ref.t[0])
-        with rep.bar(f"case {k}: {CASES[k]}", span, "s") as update:
-            res = simulate_case(subject.model, ref, feet, k, weights, progress=lambda t: update(t - ref.t[0]),
-                                grf_weights=args.case3_grf_weights)
-        results[k] = res
-        tr = res.traj
-        state = "completed" if tr.completed else f"FAILED at t = {tr.failure_time_s:.3f} s ({tr.failure_reason})"
-        rep.info(f"  case {k}: {state}; loop {res.wall_s:.2f} s for {tr.t[-1] - tr.t[0]:.3f} s simulated")
-    summary = outputs.inverse_summary(subject, inv)
-    summary.update(extra_summary or {})
-    if "feet" not in summary:  # how well the soles used reproduce the consistent reactions along the captured motion
-        from .calibrate.feet import feet_objective, feet_report, feet_vector
-
-        bw = model.total_mass * model.gravity
-        fit = feet_report(feet_objective(subject, inv, params=feet.params), feet_vector(feet), bw)
-        summary["feet"] = {**fit, "normal_rmse_pct_bw": 100 * fit["grf_rmse_N"]["normal"] / bw,
-                           "note": "contact model along the captured motion vs the motion-consistent reactions"}
-    summary["cases"] = {str(k): case_metrics(model, feet, ref, r, inv.measured, inv.consistent,
-                                             inv.tau_consistent, inv.time) for k, r in results.items()}
-    summary["settings"] = settings
-    summary["process_wall_s"] = time.perf_counter() - t_wall
-    with rep.stage("writing results, figures and report"):
-        outputs.make_out_dir(out)
-        outputs.write_ik(out / "ik.sto", subject)
-        outputs.write_id(out / "id.sto", inv, model)
-        outputs.write_grf(out / "grf.sto", inv)
-        write_model_toml(out / "model.toml", model)
-        if write_calibration:
-            write_feet_toml(out / "feet.toml", feet, ["the feet used by this run"])
-            if weights is not None:
-                write_weights_toml(out / "weights.toml", weights, comments=["the case-2 weights used by this run"])
-        write_reference_files(out, model, ref)
-        for r in results.values():
-            write_case_files(out, model, r)
-        outputs.inverse_figures(out, subject, inv)
-        outputs.write_json(out / "summary.json", summary)
-        rebuild_report(out)
-    for k, c in summary["cases"].items():
-        rep.info(f"case {k}: rmse {c['rmse_m'] * 100:.2f} cm, realtime ×{c['realtime_factor']:.1f}, "
-                 f"max base residual {c['max_base_residual']:.1e}, vertical GRF RMSE "
-                 f"{c['grf_rmse_per_foot_N']['measured']['r']['normal']:.0f}/{c['grf_rmse_per_foot_N']['measured']['l']['normal']:.0f} N (r/l)")
-    rep.info(f"results in {out}/ (report.html)")
-    return 0 if all(r.completed for r in results.values()) else 3
-
-
-def cmd_simulate(args, rep) -> int:
-    from . import outputs
-    from .inverse import run_inverse
-
-    out = outputs.prepare_out_dir(args.out, args.force)
-    from .subject import check_inputs, prepare_subject
-
-    with rep.stage("loading the trial"):
-        trial = _load(args.trial)
-        checked = check_inputs(trial)
-    feet, feet_path, weights, w_path = _calibration(args, trial.spec, rep)
-
-    with rep.stage("model and inverse kinematics"):
-        subject = prepare_subject(trial, checked)
-    with rep.stage("inverse dynamics and consistent ground reactions"):
-        inv = run_inverse(subject)
-    from .simulate import GRF_WEIGHTS
-
-    settings = {"cases": args.cases, "step_ms": args.step_ms, "feet": str(feet_path) if feet_path else "default",
-                "case3_grf_weights": list(args.case3_grf_weights or GRF_WEIGHTS),
-                "weights": str(w_path) if w_path else "uniform", "gains": {"cp": 1e3, "cv": 2 * 1e3 ** 0.5, "kp": 1e3},
-                "trial_file": str(trial.spec.path)}
-    return simulate_all(args, rep, out, subject, inv, feet, weights, settings)
-
-
-def cmd_report(args, rep) -> int:
-    from .case_outputs import rebuild_report
-
-    d = Path(args.dir)
-    if not d.is_dir():
-        raise UserError(str(d), "is not a folder", "give a results folder written by 'gaitfd simulate' or 'gaitfd run'")
-    with rep.stage("figures and report"):
-        p = rebuild_report(d)
-    rep.info(f"report written to {p}")
-    return 0
-
-
 def _pipeline(name):
-    def run(args, rep):
+    def run(args, rep):  # imported on use: `gaitfd --help` and usage errors stay fast
         from . import pipeline
 
         return getattr(pipeline, name)(args, rep)
     return run
 
 
-COMMANDS = {"inverse": cmd_inverse, "simulate": cmd_simulate, "report": cmd_report, "model": cmd_model,
+COMMANDS = {"inverse": _pipeline("cmd_inverse"), "simulate": _pipeline("cmd_simulate"),
+            "report": _pipeline("cmd_report"), "model": _pipeline("cmd_model"),
             "calibrate-feet": _pipeline("cmd_calibrate_feet"), "tune-weights": _pipeline("cmd_tune_weights"),
             "run": _pipeline("cmd_run")}
 

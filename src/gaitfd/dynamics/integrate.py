@@ -151,7 +151,7 @@ def _factor_tangent(ws, iws, info):
 @njit(cache=True)
 def _refresh_tangent(fn, params, ws, iws, opts, info, t, h, zn, zdn, zddn, zdd, z, zd, r):
     """D ← (finite-difference ∂r/∂z̈ at zdd) − M; re-evaluates r (and ws) at zdd on exit."""
-    r_try, dzdd, zdd_try = iws[1], iws[2], iws[3]
+    r_try, zdd_try = iws[1], iws[3]
     D, LU = iws[6], iws[7]
     n = zdd.shape[0]
     _eval(fn, params, ws, t, h, zn, zdn, zddn, zdd, z, zd, r, info)
