@@ -20,7 +20,7 @@ SUMMARY = {
     "cases": {
         "1": {"completed": True, "simulated_s": 1.235, "rmse_m": 0.107, "wall_s": 0.05,
               "realtime_factor": 24.7, "max_base_residual": 0.0,
-              "joint_angle_rmse_deg": {"r_hip": 3.25, "l_knee": 5.5}},
+              "coordinate_rmse": {"r_hip": 3.25, "l_knee": 5.5}},
         "2": {"completed": True, "simulated_s": 1.235, "rmse_m": 0.0382, "wall_s": 0.06,
               "realtime_factor": 20.6, "max_base_residual": 0.0,
               "joint_angle_rmse_deg": {"r_hip": 1.75}},

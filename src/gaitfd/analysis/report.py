@@ -146,10 +146,12 @@ def _cases_section(cases: Mapping) -> str:
                     "model points, both coordinates); realtime factor = simulated time / wall "
                     "time", header, rows, classes)]
     # per-coordinate errors: one column per case
-    for field, caption in (("joint_angle_rmse_deg", "RMSE per coordinate (deg; x, y in m)"),
-                           ("coordinate_rmse", "RMSE per coordinate"),
-                           ("grf_rmse_N", "GRF RMSE vs the motion-consistent reference (N)"),
-                           ("torque_rmse_Nm", "Joint torque RMSE vs inverse dynamics (N·m)")):
+    for field, caption in (("coordinate_rmse", "RMSE per coordinate (x, y in cm; angles in deg)"),
+                           ("grf_rmse_N", "GRF RMSE vs the measured forces (N, both feet pooled)"),
+                           ("grf_rmse_vs_consistent_N", "GRF RMSE vs the motion-consistent forces (N)"),
+                           ("vertical_force_rmse_percent_bw", "Vertical GRF RMSE vs measured (% body weight)"),
+                           ("joint_torque_rmse_Nm", "Joint torque RMSE vs inverse dynamics with the "
+                                                    "consistent forces (N·m)")):
         with_field = [k for k in keys if isinstance(cases[k].get(field), Mapping)
                       and cases[k][field]]
         if not with_field:
