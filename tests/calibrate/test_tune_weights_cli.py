@@ -38,7 +38,7 @@ def test_sigkill_then_resume_is_byte_identical(tmp_path: Path):
     while time.time() < deadline and not ckpt.exists():   # kill after the first generation or two
         time.sleep(0.05)
     assert ckpt.exists(), "no checkpoint was written"
-    time.sleep(0.5)
+    time.sleep(0.1)                                       # mid-run: 4-5 generations (> 1.5 s) remain
     p.send_signal(signal.SIGKILL)
     p.communicate(timeout=60)
     assert p.returncode == -signal.SIGKILL
