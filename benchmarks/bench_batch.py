@@ -1,10 +1,15 @@
 """Throughput of ``gaitfd batch`` (trials per minute, the whole command: cluster start, every trial,
 the tables) on 1 and on 2 local worker processes, and their ratio (target >= 1.8x on 2 cores).
 
-Trials: the shipped subject01 walk with different analysis windows (small trial files written to
-a temporary folder that point at the shipped data), cases 1 and 2, each with its figures and
-report as a real batch draws them (--no-figures: without). The machine's load average is printed
-too: other processes on the cores lower the ratio, so compare runs on an otherwise idle machine.
+Trials: the shipped subject01 walk, one complete gait cycle each (small trial files written to a
+temporary folder that point at the shipped data and its calibration), cases 1 and 2, each with its
+figures and report as a real batch draws them (--no-figures: without). A batch has a fixed cost
+that does not shrink with workers (the command's imports, the cluster's start, each worker's
+imports and compiled-code load: printed as the one-trial batch time): with trials this short the
+ratio measures that cost as much as the parallel work, so the default batch is long enough for the
+work to dominate, as it does for real trials (``gaitfd run`` with calibration takes about a minute
+each). The machine's load average is printed too: other processes on the cores lower the ratio,
+so compare runs on an otherwise idle machine.
 
     python benchmarks/bench_batch.py [--trials 8] [--no-figures]
 """
@@ -21,8 +26,7 @@ from pathlib import Path
 
 from gaitfd.io.trial import default_trial_path
 
-WINDOWS = [(0.62, 1.22), (0.82, 1.42), (0.92, 1.52), (1.02, 1.62), (1.12, 1.72), (1.22, 1.82),
-           (0.62, 1.85), (0.62, 1.42)]  # windows on which cases 1 and 2 complete
+WINDOWS = [(0.618, 1.852), (0.62, 1.85), (0.63, 1.85), (0.62, 1.84)]  # right cycles: cases 1 and 2 complete
 
 
 def trial_files(folder: Path, n: int) -> list[Path]:
@@ -61,11 +65,13 @@ def main() -> None:
         tmp = Path(tmp)
         trials = trial_files(tmp, a.trials)
         run(trials[:1], tmp / "warm", 1, False)  # numba's on-disk cache and the OS file cache, once
+        fixed = run(trials[:1], tmp / "one", 1, False)
         load0 = os.getloadavg()[0]
         walls = {w: run(trials, tmp / f"w{w}", w, not a.no_figures) for w in (1, 2)}
         load1 = os.getloadavg()[0]
     for w, s in walls.items():
         print(f"batch of {a.trials} trials on {w} worker(s): {s:6.1f} s  ({60 * a.trials / s:5.2f} trials/min)")
+    print(f"one-trial batch (the fixed cost + one trial): {fixed:.1f} s")
     print(f"throughput ratio 2 workers / 1 worker: {walls[1] / walls[2]:.2f}x (target >= 1.8x); "
           f"{os.cpu_count()} cores, load average {load0:.1f} before, {load1:.1f} after")
 

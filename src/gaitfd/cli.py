@@ -64,6 +64,23 @@ def _sim_args(p, files=True):
                    help="case 3's weights of the normal force, tangential force and moment rows, or 'paper' "
                         "for the paper's literal 1e-3,1e-2,1e-2 (default: derived from the rows' "
                         "magnitudes on the trial, see gaitfd.control.row_weights)")
+    for name, default, what in (("trunk-deg", 15.0, "trunk angle off its reference by more than this (deg)"),
+                                ("base-m", 0.15, "hip position off its reference by more than this (m)"),
+                                ("force-bw", 3.0, "a foot's normal force above this (body weights)")):
+        p.add_argument(f"--lost-{name}", type=_limit, default=default, metavar="X",
+                       help=f"a case has lost the motion (stops, exit 3) with its {what}; default {default:g}, 'none': off")
+
+
+def _limit(text: str):
+    if text.strip().lower() == "none":
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give a number > 0 or 'none'") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a number > 0 or 'none'")
+    return v
 
 
 def _grf_weights(text: str):

@@ -11,6 +11,7 @@ from .dynamics.grf import consistent_wrenches
 from .dynamics.inverse import inverse_dynamics
 from .dynamics.matrix_r import generalized_point_force
 from .model.segments import Model
+from .prep.prepare import lowpass_forces
 from .subject import Subject
 
 FEET = ("r", "l")
@@ -20,11 +21,13 @@ FEET = ("r", "l")
 class InverseResult:
     """Inverse dynamics on the force samples inside the marker record.
 
-    time (m,) s; z, zd, zdd (m, 14) the smoothed motion; measured / consistent: foot → (m, 4)
-    [fx N, fy N, px m, mz N·m about the CoP]; contact: foot → (m,) bool; tau_measured /
-    tau_consistent (m, 14): base residuals (x force N, y force N, trunk moment N·m) then the 11
-    joint torques N·m, with the measured and with the consistent reactions; unresolved (m,) samples
-    where no foot was on the ground (the residual could not be removed).
+    time (m,) s; z, zd, zdd (m, 14) the smoothed motion; measured / filtered / consistent: foot →
+    (m, 4) [fx N, fy N, px m, mz N·m about the CoP]: the plates' record, the same low-passed like
+    the kinematics (what inverse dynamics and the consistent reactions use), and the consistent
+    reactions; contact: foot → (m,) bool (filtered force); tau_measured / tau_consistent (m, 14):
+    base residuals (x force N, y force N, trunk moment N·m) then the 11 joint torques N·m, with the
+    recorded and with the consistent reactions; unresolved (m,) samples where no foot was
+    on the ground (the residual could not be removed).
     """
 
     time: np.ndarray
@@ -37,6 +40,7 @@ class InverseResult:
     tau_measured: np.ndarray
     tau_consistent: np.ndarray
     unresolved: np.ndarray
+    filtered: dict[str, np.ndarray] | None = None
 
     def in_window(self, window) -> np.ndarray:
         return (self.time >= window[0] - 1e-9) & (self.time <= window[1] + 1e-9)
@@ -58,14 +62,18 @@ def run_inverse(subject: Subject) -> InverseResult:
     model = subject.model
     ft = subject.forces.time
     t = ft[(ft >= subject.time[0]) & (ft <= subject.time[-1])]
-    forces = subject.forces.at(t)
+    measured = {f: np.nan_to_num(w) for f, w in subject.forces.at(t).feet.items()}
+    cutoff = subject.trial.spec.lowpass_hz
+    filtered = {f: np.nan_to_num(w) for f, w in lowpass_forces(subject.forces, cutoff).at(t).feet.items()}
     z, zd, zdd = subject.reference(t)
-    measured = {f: np.nan_to_num(forces.feet[f]) for f in FEET}
-    contact = {f: measured[f][:, 1] > 0.0 for f in FEET}
+    contact = {f: filtered[f][:, 1] > 0.0 for f in FEET}
+    # joint moments with the plates' forces as recorded (as OpenSim's ID tool takes them: the
+    # reference they are checked against); the consistent reactions from the filtered ones
     tau_m = inverse_dynamics(model, z, zd, zdd, ground_reaction_q(model, z, measured))
-    consistent, unresolved = consistent_wrenches(z[:, :2], measured, tau_m[:, :3], contact)
+    tau_f = inverse_dynamics(model, z, zd, zdd, ground_reaction_q(model, z, filtered))
+    consistent, unresolved = consistent_wrenches(z[:, :2], filtered, tau_f[:, :3], contact)
     tau_c = inverse_dynamics(model, z, zd, zdd, ground_reaction_q(model, z, consistent))
-    return InverseResult(t, z, zd, zdd, measured, consistent, contact, tau_m, tau_c, unresolved)
+    return InverseResult(t, z, zd, zdd, measured, consistent, contact, tau_m, tau_c, unresolved, filtered)
 
 
 def rms(a, axis=0):

@@ -190,13 +190,16 @@ def _calibration(args, spec, rep):
 
 
 def run_cases(rep, subject, inv, feet, weights, cases, step_ms=1.0, grf_weights=None, settings=None,
-              extra_summary=None, case1_outputs="joints", case3_weights=None):
+              extra_summary=None, case1_outputs="joints", case3_weights=None, lost=None):
     """Run the cases (feet: a Feet; weights: case 2's or None for uniform; case3_weights: case 3's
-    tuned weights or None) and build summary.json; returns (reference, {case: CaseResult}, summary)."""
+    tuned weights or None; lost: a LossLimits, default the defaults) and build summary.json;
+    returns (reference, {case: CaseResult}, summary)."""
     from .analysis.metrics import captured_markers, case_metrics
-    from .simulate import CASES, build_reference, simulate_case
+    from .analysis.contact_timing import replay_timing
+    from .simulate import CASES, LossLimits, build_reference, simulate_case
     from .variants import add_variants
 
+    lost = LossLimits() if lost is None else lost
     model = subject.model
     h = step_ms / 1000.0
     if not (1e-5 <= h <= 0.02):
@@ -209,10 +212,11 @@ def run_cases(rep, subject, inv, feet, weights, cases, step_ms=1.0, grf_weights=
         with rep.bar(f"case {k}: {CASES[k]}", span, "s") as update:
             w_k = case3_weights if k == 3 and case3_weights is not None and grf_weights is None else weights
             res = simulate_case(subject.model, ref, feet, k, w_k, progress=lambda t: update(t - ref.t[0]),
-                                grf_weights=grf_weights, case1_outputs=case1_outputs)
+                                grf_weights=grf_weights, case1_outputs=case1_outputs, lost=lost)
         done[k] = res
         tr = res.traj
-        state = "completed" if tr.completed else f"FAILED at t = {tr.failure_time_s:.3f} s ({tr.failure_reason})"
+        word = "LOST" if (tr.failure_reason or "").startswith("lost") else "FAILED"
+        state = "completed" if tr.completed else f"{word} at t = {tr.failure_time_s:.3f} s ({tr.failure_reason})"
         rep.info(f"  case {k}: {state}; loop {res.wall_s:.2f} s for {tr.t[-1] - tr.t[0]:.3f} s simulated")
     summary = results.inverse_summary(subject, inv)
     summary.update(extra_summary or {})
@@ -223,11 +227,14 @@ def run_cases(rep, subject, inv, feet, weights, cases, step_ms=1.0, grf_weights=
         fit = feet_report(feet_objective(subject, inv, params=feet.params), feet_vector(feet), bw)
         summary["feet"] = {**fit, "normal_rmse_pct_bw": 100 * fit["grf_rmse_N"]["normal"] / bw,
                            "note": "contact model along the captured motion vs the motion-consistent reactions"}
+    summary["contact_timing"] = {"note": "the contact model along the captured motion (kinematic replay) vs the "
+                                         "plates: heel strike / toe-off errors, s, model minus plates",
+                                 **replay_timing(subject, feet, inv.time, inv.measured)}
     markers = captured_markers(subject)
     summary["cases"] = {str(k): case_metrics(model, feet, ref, r, inv.measured, inv.consistent,
                                              inv.tau_consistent, inv.time, markers) for k, r in done.items()}
     add_variants(summary, model, feet, ref, inv, done, case1_outputs)
-    summary["settings"] = settings or {}
+    summary["settings"] = {**(settings or {}), "lost_when": lost.as_dict()}
     summary["process_wall_s"] = time.perf_counter() - t_wall
     return ref, done, summary
 
@@ -271,9 +278,12 @@ def simulate_all(args, rep, out, subject, inv, feet, weights, settings, extra_su
 
     if feet is None:
         feet = default_feet(subject.model)
+    from .simulate import LossLimits
+
+    lost = LossLimits(args.lost_trunk_deg, args.lost_base_m, args.lost_force_bw)
     ref, done, summary = run_cases(rep, subject, inv, feet, weights, args.cases, args.step_ms,
                                    args.case3_grf_weights, settings, extra_summary,
-                                   getattr(args, "case1_outputs", "joints"), case3_weights)
+                                   getattr(args, "case1_outputs", "joints"), case3_weights, lost)
     with rep.stage("writing results, figures and report"):
         write_results(out, subject, inv, feet, weights, ref, done, summary, write_calibration)
     for k, c in summary["cases"].items():

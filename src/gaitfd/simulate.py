@@ -46,6 +46,34 @@ class Gains:
 
 
 @dataclass(frozen=True)
+class LossLimits:
+    """When a case has lost the motion (it stops there, ``completed: false``): the trunk angle more
+    than ``trunk_deg`` (deg) or the hip position more than ``base_m`` (m) off the reference, or a
+    foot's normal force above ``force_bw`` body weights. None disables a limit."""
+
+    trunk_deg: float | None = 15.0
+    base_m: float | None = 0.15
+    force_bw: float | None = 3.0
+
+    def __post_init__(self):
+        for name in ("trunk_deg", "base_m", "force_bw"):
+            v = getattr(self, name)
+            if v is not None and not (np.isfinite(v) and v > 0):
+                raise UserError(f"--lost-{name.replace('_', '-')}", f"must be a number > 0, got {v}",
+                                "or 'none' to disable")
+
+    def arrays(self, model) -> tuple[float, float, float]:
+        """(trunk rad, base m, force N) as the controller takes them (inf: disabled)."""
+        inf = np.inf
+        return (inf if self.trunk_deg is None else float(np.deg2rad(self.trunk_deg)),
+                inf if self.base_m is None else float(self.base_m),
+                inf if self.force_bw is None else float(self.force_bw * model.total_mass * model.gravity))
+
+    def as_dict(self) -> dict:
+        return {"trunk_deg": self.trunk_deg, "base_m": self.base_m, "force_bw": self.force_bw}
+
+
+@dataclass(frozen=True)
 class Reference:
     """The tracked references on the integration grid t = t0 + i·h (i = 0 … n−1): z, ż, z̈ (n, 14)
     and the motion-consistent reactions y2 (n, 6) [fn N, ft N, moment about the ankle N·m per foot,
@@ -146,20 +174,21 @@ def case_selection(model, case: int, weights: np.ndarray | None, grf_weights=Non
 
 
 def ctc_params(model, feet: Feet, ref: Reference, case: int, weights, gains: Gains,
-               u_max: float = 5e3, f_max_bw: float = 10.0, grf_ramp_bw: float = GRF_RAMP_BW,
-               grf_weights=None, outputs=None) -> tuple:
+               u_max: float = 5e3, grf_ramp_bw: float = GRF_RAMP_BW,
+               grf_weights=None, outputs=None, lost: LossLimits = LossLimits()) -> tuple:
     """The controller's parameter tuple. grf_ramp_bw: case 3's reaction rows of a foot are weighted
-    by min(1, f_n / (grf_ramp_bw · body weight))², so they fade in and out with the contact."""
+    by min(1, f_n / (grf_ramp_bw · body weight))², so they fade in and out with the contact;
+    ``lost``: when the motion counts as lost (the run stops there)."""
     sel, w, n2 = case_selection(model, case, weights, grf_weights, outputs)
     fa = feet_arrays(model, feet)
-    f_max = f_max_bw * model.total_mass * model.gravity
+    trunk_max, base_max, f_max = lost.arrays(model)
     c = np.ascontiguousarray
     return (model.parent, model.joint, model.mass, model.com, model.inertia, float(model.gravity),
             c(fa.seg, dtype=np.int64), c(fa.poly, dtype=float), c(fa.params, dtype=float),
             c(sel, dtype=np.int64), c(w, dtype=float), float(gains.cp), float(gains.cv_value),
             float(gains.kp), float(ref.t[0]), ref.h, c(ref.z), c(ref.zd), c(ref.zdd), c(ref.y2),
             c(ref.y2d), int(n2), float(u_max), float(f_max),
-            float(grf_ramp_bw * model.total_mass * model.gravity))
+            float(grf_ramp_bw * model.total_mass * model.gravity), trunk_max, base_max)
 
 
 def _with_sel(params: tuple, sel) -> tuple:
@@ -224,12 +253,13 @@ def simulate_case(model, ref: Reference, feet: Feet, case: int, weights=None,
                   gains: Gains = Gains(), fall_height: float = 0.4, progress=None,
                   raise_on_failure: bool = False, warmup: bool = True, grf_weights=None,
                   case1_outputs: str = "joints", recheck_s: float = 0.01,
-                  hysteresis: float = HYSTERESIS) -> CaseResult:
+                  hysteresis: float = HYSTERESIS, lost: LossLimits = LossLimits()) -> CaseResult:
     """Run one case on ``model`` from the reference state at ref.t[0] to ref.t[-1] (step ref.h).
 
     case 1: ``case1_outputs`` "joints" (the paper) or "pivots" (re-chosen every ``recheck_s`` s,
     with ``hysteresis``). case 3: ``weights`` (20,), or ``grf_weights`` (3,), or neither: then the
-    reaction weights are derived on ``ref`` (:func:`derive_grf_weights`, a few extra runs)."""
+    reaction weights are derived on ``ref`` (:func:`derive_grf_weights`, a few extra runs).
+    ``lost``: when the motion counts as lost (:class:`LossLimits`; the run stops, not completed)."""
     if case1_outputs not in CASE1_OUTPUTS:
         raise UserError("--case1-outputs", f"unknown choice {case1_outputs!r}", "use joints or pivots")
     nd = model.ndof
@@ -241,11 +271,11 @@ def simulate_case(model, ref: Reference, feet: Feet, case: int, weights=None,
         if full:
             variant = "tuned weights"
         elif grf_weights is None:
-            grf_weights = derive_grf_weights(model, ref, feet, gains).weights
+            grf_weights = derive_grf_weights(model, ref, feet, gains, lost=lost).weights
             variant = "derived weights"
         else:
             variant = "literal paper weights" if tuple(grf_weights) == PAPER_GRF_WEIGHTS else "given weights"
-    params = ctc_params(model, feet, ref, case, weights, gains, grf_weights=grf_weights)
+    params = ctc_params(model, feet, ref, case, weights, gains, grf_weights=grf_weights, lost=lost)
     n2 = params[21]
     ws = ctc_workspace(model, len(params[9]), n2)
     if warmup:  # JIT warm-up (compiled code is cached on disk: this loads it) so wall_s is the loop's
@@ -275,7 +305,7 @@ class GrfWeightsDerivation:
 
 
 def derive_grf_weights(model, ref: Reference, feet: Feet, gains: Gains = Gains(), iterations: int = 4,
-                       rtol: float = 0.05) -> GrfWeightsDerivation:
+                       rtol: float = 0.05, lost: LossLimits = LossLimits()) -> GrfWeightsDerivation:
     """Equal-contribution reaction weights on ``ref`` (gaitfd.control.row_weights): measure the rows'
     residuals on a case-2 run (uniform weights), set w_c = (s_kin / s_c)², re-measure on the
     case-3 run with those weights and repeat until they change by less than ``rtol``. A case-3
@@ -294,10 +324,10 @@ def derive_grf_weights(model, ref: Reference, feet: Feet, gains: Gains = Gains()
         hist.append(w.tolist())
         return w
 
-    w = measure(simulate_case(model, ref, feet, 2, None, gains, warmup=False))
+    w = measure(simulate_case(model, ref, feet, 2, None, gains, warmup=False, lost=lost))
     w_ok, converged = None, False
     for _ in range(iterations):
-        res = simulate_case(model, ref, feet, 3, None, gains, warmup=False, grf_weights=tuple(w))
+        res = simulate_case(model, ref, feet, 3, None, gains, warmup=False, grf_weights=tuple(w), lost=lost)
         if not res.completed:
             w = w if w_ok is None else w_ok
             break

@@ -72,6 +72,30 @@ def grf_errors(t, wrench, t_ref, ref: dict, bw: float, cop_min_fraction: float =
     return out
 
 
+def stance_slip(model, t, z, zd, wrench, min_fraction: float = 0.1) -> dict:
+    """Per foot, the slip (m) of each simulated stance (normal force above ``min_fraction`` of body
+    weight): the path length ∫|v| dt of the foot's material point under the centre of pressure
+    (zero for a foot that rolls without sliding, whatever its CoP does)."""
+    from ..model.kinematics import frames, point_velocity
+
+    bw = model.total_mass * model.gravity
+    out = {}
+    for k, f in enumerate(("r", "l")):
+        seg = model.feet[f]
+        loaded = wrench[:, k, 1] > min_fraction * bw
+        speed = np.zeros(t.shape[0])
+        for i in np.flatnonzero(loaded):
+            theta, origin = frames(model, z[i])
+            c, s = np.cos(theta[seg]), np.sin(theta[seg])
+            d = np.array([wrench[i, k, 2], 0.0]) - origin[seg]
+            local = (c * d[0] + s * d[1], -s * d[0] + c * d[1])
+            speed[i] = float(np.linalg.norm(point_velocity(model, z[i], zd[i], seg, local)))
+        edges = np.flatnonzero(np.diff(np.r_[0, loaded.astype(np.int8), 0]))
+        dt = np.gradient(t) if t.shape[0] > 1 else np.zeros(1)
+        out[f] = [float(np.sum(speed[a:b] * dt[a:b])) for a, b in zip(edges[::2], edges[1::2])]
+    return out
+
+
 def base_residuals(model, feet: Feet, z, zd, zdd, u) -> np.ndarray:
     """(n, 3) base rows of M z̈ − Q − Q_contact − B u on a simulated trajectory (N, N, N·m): zero up to
     the Newton tolerance when the simulation needs no residual actuators."""
@@ -107,8 +131,12 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
     res = base_residuals(model, feet, tr.z, tr.zd, tr.zdd, result.u)
     simulated = float(tr.t[-1] - tr.t[0])
     pooled = lambda lab, comp: float(np.sqrt(np.mean([grf[lab][f][comp] ** 2 for f in ("r", "l")])))
+    in_win = (t_id >= tr.t[0] - 1e-9) & (t_id <= ref.t[-1] + 1e-9)
+    peak_meas = {f: float(measured[f][in_win, 1].max()) if in_win.any() else 0.0 for f in ("r", "l")}
+    slips = stance_slip(model, tr.t, tr.z, tr.zd, result.wrench)
     return {
         "completed": bool(tr.completed),
+        "lost": (not tr.completed) and (tr.failure_reason or "").startswith("lost"),
         "failure": None if tr.completed else {"time_s": tr.failure_time_s, "reason": tr.failure_reason},
         "simulated_s": simulated,
         "rmse_m": point_rmse(model, zr, tr.z),
@@ -130,6 +158,10 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
         "grf_rmse_per_foot_N": grf,
         "vertical_force_rmse_percent_bw": {f: 100 * grf["measured"][f]["normal"] / bw for f in ("r", "l")},
         "peak_vertical_force_N": {f: float(result.wrench[:, k, 1].max()) for k, f in enumerate(("r", "l"))},
+        "peak_vertical_force_ratio": {f: (float(result.wrench[:, k, 1].max()) / peak_meas[f] if peak_meas[f] > 0 else None)
+                                      for k, f in enumerate(("r", "l"))},
+        "stance_slip_m": {f: (max(slips[f]) if slips[f] else 0.0) for f in ("r", "l")},
+        "stance_slip_per_stance_m": slips,
         "joint_torque_rmse_Nm": {names[3 + j]: _rms(result.u[:, j] - tau_ref[:, j]) for j in range(model.ndof - 3)},
         "grf_percent_bw": {"measured": grf_errors(tr.t, result.wrench, t_id, measured, bw),
                            "consistent": grf_errors(tr.t, result.wrench, t_id, consistent, bw)},

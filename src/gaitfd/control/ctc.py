@@ -22,11 +22,13 @@ from ..dynamics.integrate import _lu_factor, _lu_solve
 from ..dynamics.matrix_r import _mass_bias, dynamics_workspace
 from ..model.kinematics import _point_jacobian
 
-# status codes flagged to the integrator
-TORQUE_BOUND, FORCE_BOUND, SINGULAR = 1, 2, 3
-STATUS_MESSAGES = {TORQUE_BOUND: "joint torque above the bound",
-                   FORCE_BOUND: "contact force above the bound",
-                   SINGULAR: "the controller's least-squares system is singular"}
+# status codes flagged to the integrator (FORCE_BOUND, TRUNK_LOST, BASE_LOST: the motion is lost)
+TORQUE_BOUND, FORCE_BOUND, SINGULAR, TRUNK_LOST, BASE_LOST = 1, 2, 3, 4, 5
+STATUS_MESSAGES = {TORQUE_BOUND: "joint torque above the bound (N·m)",
+                   FORCE_BOUND: "lost: a foot's normal force above the bound (N)",
+                   SINGULAR: "the controller's least-squares system is singular",
+                   TRUNK_LOST: "lost: trunk angle off the reference by more than the bound (deg)",
+                   BASE_LOST: "lost: hip position off the reference by more than the bound (m)"}
 N_GRF = 6  # y2 per foot: fn, ft, moment about the ankle
 
 
@@ -53,7 +55,8 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
     """r = M z̈ − Q − Q_contact − B u(t, z, ż) with the CTC torques u (see module docstring).
 
     params = (parent, joint, mass, com, inertia, g, foot_seg, poly, cpar, sel, w, cp, cv, kp,
-              t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max, grf_ramp)
+              t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max, grf_ramp,
+              trunk_max, base_max)
     ws     = ctc_workspace(...) (status, M, Q, u, dws, wrench, ...).
 
     Solved without M⁻¹: the accelerations the joints can produce are exactly those with
@@ -62,7 +65,7 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
     after which u = (M z̈ − Q)[3:]. For case 1 the joint rows are met exactly (eq. 8).
     """
     (parent, joint, mass, com, inertia, g, foot_seg, poly, cpar, sel, w, cp, cv, kp,
-     t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max, grf_ramp) = params
+     t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max, grf_ramp, trunk_max, base_max) = params
     (status, M, Q, u, dws, wrench, K, piv, rhs, sol, zr, zdr, zddr, y2r, y2dr, fgrad, dWdz,
      dWdzd, dQdz, dQdzd, Ja, y2, dy2z, dy2zd, c2) = ws
     nd = z.shape[0]
@@ -161,6 +164,16 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
         if wrench[f, 1] > f_max:
             status[0] = FORCE_BOUND
             status[1] = wrench[f, 1]
+    # the motion is lost when the unactuated base is far off its reference (the paper has no such
+    # check: without it a falling model "completes" the window)
+    if abs(z[2] - zr[2]) > trunk_max:
+        status[0] = TRUNK_LOST
+        status[1] = np.rad2deg(z[2] - zr[2])
+    dx = z[0] - zr[0]
+    dy = z[1] - zr[1]
+    if dx * dx + dy * dy > base_max * base_max:
+        status[0] = BASE_LOST
+        status[1] = np.sqrt(dx * dx + dy * dy)
     for i in range(nd):
         acc = -Q[i]
         for j in range(nd):

@@ -24,6 +24,7 @@ from gaitfd.errors import UserError
 from gaitfd.io.data import ForceData, MarkerData
 from gaitfd.prep.events import ContactInterval, GaitEvents, contact_intervals, contact_mask
 from gaitfd.prep.sagittal import WRENCH_COLUMNS, ground_level, project_markers, sagittal_wrench
+from gaitfd.prep.signal import lowpass
 from gaitfd.prep.treadmill import estimate_belt_speed, to_overground
 
 #: markers that stand still on the belt in mid-stance (OpenSim gait marker set)
@@ -84,6 +85,37 @@ def resample(time_src: np.ndarray, values: np.ndarray, time_dst: np.ndarray) -> 
     f = interpolate.interp1d(time_src, np.asarray(values, dtype=float), axis=0, kind="linear",
                              bounds_error=True, assume_sorted=True)
     return f(time_dst)
+
+
+def lowpass_forces(forces: PreparedForces, cutoff_hz: float) -> PreparedForces:
+    """The forces low-passed like the kinematics (zero-lag Butterworth, :func:`lowpass`), so that
+    inverse dynamics and the consistent reactions see no impact content the motion cannot have
+    (Kristianslund et al. 2012, J Biomech 45:666). Filtered per foot over the finite span: fx, fy,
+    mz and the moment fy·px, whence px. The contacts stay the plates': where the recorded or the
+    filtered fy is below ``off_N`` the foot is in swing (all zero, CoP held), so the filter's
+    spread and ringing put no force in the air and move no heel strike or toe-off."""
+    t = forces.time
+    rate = (len(t) - 1) / (t[-1] - t[0])
+    feet = {}
+    for f, w in forces.feet.items():
+        w = w.copy()
+        ok = np.isfinite(w[:, 0]) & np.isfinite(w[:, 1])
+        idx = np.flatnonzero(ok)
+        if idx.size < 8:
+            feet[f] = w
+            continue
+        a, b = idx[0], idx[-1] + 1
+        seg = np.nan_to_num(w[a:b])
+        cols = np.column_stack([seg[:, 0], seg[:, 1], seg[:, 1] * seg[:, 2], seg[:, 3]])
+        fx, fy, m, mz = lowpass(cols, rate, cutoff_hz, axis=0).T
+        swing = (fy < forces.off_N) | (seg[:, 1] < forces.off_N)
+        px = np.where(swing, np.nan, m / np.where(swing, 1.0, fy))
+        loaded = ~swing
+        px = np.interp(t[a:b], t[a:b][loaded], px[loaded]) if loaded.any() else seg[:, 2]
+        w[a:b] = np.column_stack([np.where(swing, 0.0, fx), np.where(swing, 0.0, fy), px,
+                                  np.where(swing, 0.0, mz)])
+        feet[f] = w
+    return replace(forces, feet=feet)
 
 
 def valid_range(forces: ForceData) -> tuple[float, float]:

@@ -1,0 +1,103 @@
+"""When the model's feet touch the ground against when the plates say they do.
+
+Along a motion (the captured one in kinematic replay, or a simulated one) each foot is *in contact*
+where its normal force exceeds a threshold; the same threshold applied to the measured force gives
+the plates' contacts. Heel strikes (rises) and toe-offs (falls) of the measured record are matched
+to the nearest model event of the same kind; the report gives their timing errors (s, model minus
+plates, so negative = early), the model events nothing measured matches, and the time the model is
+in contact while its plate reads zero (and the reverse).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..contact.volumetric import foot_wrenches
+
+FEET = ("r", "l")
+THRESHOLD_BW = 0.02   # contact: normal force above this fraction of body weight
+MATCH_S = 0.25        # a model event further than this from every measured one is unmatched
+TOLERANCE_S = 0.02    # the target: every event within ±20 ms
+
+
+def replay_normal_forces(model, feet, z: np.ndarray, zd: np.ndarray) -> np.ndarray:
+    """(n, 2) N: the contact model's normal force per foot (r, l) along (z, zd) (n, 14)."""
+    out = np.empty((z.shape[0], 2))
+    for i in range(z.shape[0]):
+        out[i] = foot_wrenches(model, feet, z[i], zd[i])[:, 1]
+    return out
+
+
+def _edges(t: np.ndarray, on: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Times (s) of rises and falls of a boolean series, at the midpoint between samples."""
+    d = np.diff(on.astype(np.int8))
+    mid = 0.5 * (t[1:] + t[:-1])
+    return mid[d > 0], mid[d < 0]
+
+
+def _match(measured: np.ndarray, model: np.ndarray, window) -> tuple[list, int]:
+    """Errors (s) model − measured for each measured event inside ``window`` (None: no model event
+    within MATCH_S), and the number of model events inside it left unmatched."""
+    errs, used = [], set()
+    a, b = window
+    for tm in measured[(measured >= a) & (measured <= b)]:
+        if model.size:
+            k = int(np.argmin(np.abs(model - tm)))
+            if abs(model[k] - tm) <= MATCH_S and k not in used:
+                used.add(k)
+                errs.append(float(model[k] - tm))
+                continue
+        errs.append(None)
+    inside = {k for k in range(model.size) if a <= model[k] <= b}
+    return errs, len(inside - used)
+
+
+def contact_timing(t: np.ndarray, model_fn: np.ndarray, measured_fn: np.ndarray, bw: float, window=None,
+                   threshold_bw: float = THRESHOLD_BW, tolerance_s: float = TOLERANCE_S) -> dict:
+    """Timing report (summary.json ``contact_timing``) of model normal forces (n, 2) against the
+    measured ones (n, 2), both on t (n,) s, per foot; ``bw`` body weight (N). Events are counted
+    inside ``window`` (s; default all of t): give t a margin around it so that an event at the
+    window's edge is seen on both sides."""
+    thr = threshold_bw * bw
+    window = (t[0], t[-1]) if window is None else window
+    inw = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
+    dt = np.diff(t, prepend=t[0])
+    out = {"threshold_N": thr, "tolerance_s": tolerance_s}
+    worst = 0.0
+    ok = True
+    for k, f in enumerate(FEET):
+        on_m, on_s = measured_fn[:, k] > thr, model_fn[:, k] > thr
+        (hs_m, to_m), (hs_s, to_s) = _edges(t, on_m), _edges(t, on_s)
+        hs, extra_hs = _match(hs_m, hs_s, window)
+        to, extra_to = _match(to_m, to_s, window)
+        errs = [e for e in hs + to if e is not None]
+        missed = sum(e is None for e in hs + to)
+        worst_f = max((abs(e) for e in errs), default=0.0)
+        false_s = float(dt[inw & on_s & ~on_m].sum())
+        missing_s = float(dt[inw & on_m & ~on_s].sum())
+        out[f] = {"heel_strike_error_s": hs, "toe_off_error_s": to, "max_abs_error_s": worst_f,
+                  "missed_events": missed, "extra_events": extra_hs + extra_to,
+                  "contact_while_unloaded_s": false_s, "no_contact_while_loaded_s": missing_s}
+        worst = max(worst, worst_f)
+        ok &= worst_f <= tolerance_s and missed == 0 and extra_hs + extra_to == 0
+    out["max_abs_error_s"] = worst
+    out["holds"] = bool(ok)
+    return out
+
+
+MARGIN_S = 0.1  # the replay runs this far beyond the window on both sides (where data allow)
+
+
+def replay_timing(subject, feet, t_force, measured: dict, window=None, h: float = 1e-3, **kw) -> dict:
+    """:func:`contact_timing` of the contact model along the captured motion (kinematic replay of
+    ``subject.reference``, step h s) against the measured wrenches {foot: (m, 4)} at t_force, over
+    ``window`` (default the subject's) with MARGIN_S either side where both are known."""
+    window = subject.window if window is None else window
+    a = max(window[0] - MARGIN_S, float(t_force[0]), float(subject.time[0]))
+    b = min(window[1] + MARGIN_S, float(t_force[-1]), float(subject.time[-1]))
+    t = np.arange(a, b + 0.5 * h, h)
+    t = t[t <= b]
+    z, zd, _ = subject.reference(t)
+    fn = replay_normal_forces(subject.model, feet, z, zd)
+    meas = np.column_stack([np.interp(t, t_force, measured[f][:, 1]) for f in FEET])
+    return contact_timing(t, fn, meas, subject.model.total_mass * subject.model.gravity, window, **kw)
