@@ -51,29 +51,39 @@ def _row(name: str, out: Path, code: int, wall: float) -> dict:
     idd = s.get("inverse_dynamics", {})
     bw = s.get("body_mass_kg", 1.0) * 9.81
     row["id_residual_percent_bw"] = 100 * idd.get("residual_force_rms_N", float("nan")) / bw
+    ct = s.get("contact_timing", {})
+    row["timing_ms"] = 1000 * ct["max_abs_error_s"] if "max_abs_error_s" in ct else None
     row["cases"] = {}
     for k, c in sorted(s.get("cases", {}).items()):
-        row["cases"][k] = {"completed": c.get("completed"), "rmse_m": c.get("rmse_m"),
+        row["cases"][k] = {"completed": c.get("completed"), "lost": c.get("lost"), "rmse_m": c.get("rmse_m"),
                            "vgrf_percent_bw": c.get("vertical_force_rmse_percent_bw"),
+                           "peak_ratio": c.get("peak_vertical_force_ratio"), "slip_m": c.get("stance_slip_m"),
                            "failure": c.get("failure")}
     return row
 
 
 def _table(rows: list[dict]) -> str:
-    head = ("| trial | exit | window (s) | plates → feet | ID residual % BW | case | completed | "
-            "RMSE (cm) | vertical GRF RMSE r / l (% BW) | wall (s) |")
-    lines = [head, "|" + "|".join(["---"] * 10) + "|"]
+    head = ("| trial | exit | window (s) | plates → feet | ID residual % BW | contact timing (ms) | case | "
+            "completed | RMSE (cm) | vertical GRF RMSE r / l (% BW) | peak force ratio r / l | "
+            "stance slip r / l (mm) | wall (s) |")
+    lines = [head, "|" + "|".join(["---"] * 13) + "|"]
     for r in rows:
         cases = r.get("cases") or {"—": {}}
         for i, (k, c) in enumerate(cases.items()):
             v = c.get("vgrf_percent_bw") or {}
+            pk, sl = c.get("peak_ratio") or {}, c.get("slip_m") or {}
             first = i == 0
+            done = {True: "yes", False: "no"}.get(c.get("completed"), "—")
+            if c.get("lost"):
+                done = f"lost at {c['failure']['time_s']:.2f} s"
             lines.append("| " + " | ".join([
                 r["trial"] if first else "", str(r["exit"]) if first else "",
                 r.get("window", "—") if first else "", r.get("plates", "—") if first else "",
-                _fmt(r.get("id_residual_percent_bw"), 1, 1) if first else "", k,
-                {True: "yes", False: "no"}.get(c.get("completed"), "—"), _fmt(c.get("rmse_m"), 100),
+                _fmt(r.get("id_residual_percent_bw"), 1, 1) if first else "",
+                _fmt(r.get("timing_ms"), 1, 0) if first else "", k, done, _fmt(c.get("rmse_m"), 100),
                 f"{_fmt(v.get('r'), 1, 1)} / {_fmt(v.get('l'), 1, 1)}" if v else "—",
+                f"{_fmt(pk.get('r'), 1)} / {_fmt(pk.get('l'), 1)}" if pk else "—",
+                f"{_fmt(sl.get('r'), 1000, 0)} / {_fmt(sl.get('l'), 1000, 0)}" if sl else "—",
                 f"{r['wall_s']:.0f}" if first else ""]) + " |")
     return "\n".join(lines)
 

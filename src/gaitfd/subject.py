@@ -24,6 +24,7 @@ from .model.segments import GRAVITY as G, Model
 from .prep.heading import find_heading, rotate_forces, rotate_markers
 from .prep.plates import assign_plates
 from .prep.prepare import PreparedForces, prepare_forces
+from .contact.sole_height import soles_from_stance
 from .prep.signal import SplineTrajectory, lowpass
 from .prep.static_pose import static_from_motion
 from .prep.treadmill import to_overground
@@ -31,6 +32,8 @@ from .prep.window import SIDE, choose_window, foot_down
 
 
 # the coordinates each segment's landmarks drive (fixed at neutral when they are missing)
+SOLE_SHIFT_WARN_M = 0.015  # a sole moved more than this by the walk's foot-flat frames is warned about
+
 _SEGMENT_COORD = {
     "trunk": None, "r_thigh": "r_hip", "r_shank": "r_knee", "r_foot": "r_ankle", "l_thigh": "l_hip",
     "l_shank": "l_knee", "l_foot": "l_ankle", "head": "neck", "r_upper_arm": "r_shoulder",
@@ -373,5 +376,14 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     z_ik = res.z
     z_f = lowpass(z_ik, markers.rate_hz, spec.lowpass_hz, axis=0)
     motion = SplineTrajectory(t, z_f)
+    fy = {f: np.nan_to_num(np.interp(t, forces.time, forces.feet[f][:, 1], left=0.0, right=0.0)) for f in forces.feet}
+    model, soles = soles_from_stance(model, t, z_f, fy)
+    inputs = {**c.inputs, "soles_from_stance": soles}
+    for f, r in soles.items():
+        if r["moved"] and max(abs(r["heel_shift_m"]), abs(r["toe_shift_m"])) > SOLE_SHIFT_WARN_M:
+            msg = (f"{spec.path}: the {f} foot's sole sits {1000 * r['heel_shift_m']:+.0f} mm (heel) / "
+                   f"{1000 * r['toe_shift_m']:+.0f} mm (toe) off where the walk's foot-flat frames put it; moved there")
+            warnings.warn(msg)
+            notes.append(msg)
     return Subject(trial, model, mmap, forces, window, t, z_ik, z_f, motion,
-                   dict(zip(res.names, map(float, res.rmse_m))), tuple(fixed), tuple(notes), c.inputs)
+                   dict(zip(res.names, map(float, res.rmse_m))), tuple(fixed), tuple(notes), inputs)

@@ -18,6 +18,7 @@ FEET = ("r", "l")
 THRESHOLD_BW = 0.02   # contact: normal force above this fraction of body weight
 MATCH_S = 0.25        # a model event further than this from every measured one is unmatched
 TOLERANCE_S = 0.02    # the target: every event within ±20 ms
+EDGE_S = 0.005        # events this close outside the window count (a window starts at a heel strike)
 
 
 def replay_normal_forces(model, feet, z: np.ndarray, zd: np.ndarray) -> np.ndarray:
@@ -39,7 +40,7 @@ def _match(measured: np.ndarray, model: np.ndarray, window) -> tuple[list, int]:
     """Errors (s) model − measured for each measured event inside ``window`` (None: no model event
     within MATCH_S), and the number of model events inside it left unmatched."""
     errs, used = [], set()
-    a, b = window
+    a, b = window[0] - EDGE_S, window[1] + EDGE_S
     for tm in measured[(measured >= a) & (measured <= b)]:
         if model.size:
             k = int(np.argmin(np.abs(model - tm)))

@@ -39,6 +39,9 @@ def _grf_figure(time, measured, consistent, simulated, show_cop, window, min_fy_
     rows = [("fy", 1, "vertical force (N)"), ("fx", 0, "horizontal force (N)")]
     if show_cop:
         rows.append(("px", 2, "CoP x (m)"))
+    if sims:  # error bands: simulated − measured, per case, with its RMS
+        rows += [("dfy", 1, "vertical error (N)\nsimulated − measured"),
+                 ("dfx", 0, "horizontal error (N)\nsimulated − measured")]
     fig = new_figure(4.5 * len(feet), 1.0 + 2.3 * len(rows))
     axes = fig.subplots(len(rows), len(feet), sharex=True, squeeze=False)
     for c, foot in enumerate(feet):
@@ -50,6 +53,21 @@ def _grf_figure(time, measured, consistent, simulated, show_cop, window, min_fy_
                 return _cop_masked(w, min_fy_cop) if col == 2 else w[:, col]
 
             t, w = meas[foot]
+            if key.startswith("d"):
+                for lab, d in sims.items():
+                    if foot in d:
+                        ts, ws = d[foot]
+                        e = ws[:, col] - np.interp(ts, t, w[:, col])
+                        rms = float(np.sqrt(np.mean(e ** 2))) if e.size else float("nan")
+                        ax.fill_between(ts, 0.0, e, color=colors[lab], alpha=0.35, lw=0)
+                        ax.plot(ts, e, color=colors[lab], lw=0.6)
+                        ax.text(0.99, 0.97 - 0.11 * list(sims).index(lab), f"{lab}: RMS {rms:.0f} N",
+                                transform=ax.transAxes, ha="right", va="top", fontsize=7, color=colors[lab])
+                ax.axhline(0.0, color="0.5", lw=0.6)
+                ax.set_ylabel(ylabel)
+                ax.grid(alpha=0.3)
+                time_limits(ax, t)
+                continue
             ax.plot(t, y(w), color=REF_COLOR, lw=1.2, label="measured")
             if foot in cons:
                 tc, wc = cons[foot]

@@ -1,0 +1,60 @@
+"""The soles' height from the walk itself: heel and toe points set where the plates say the foot is
+flat on the ground.
+
+The heel and toe points (the default sole's ends, the feet calibration's nominal line) come from
+the static pose, where the foot stands flat on the floor. A static captured on another floor
+level, shoes compressed differently, or a foot segment whose angle differs between the static and
+the walk puts them millimetres to centimetres off the ground in the walk: the model's foot then
+lands early or late and carries the wrong load. Here, per foot, the frames of the walk where the
+plate carries at least ``LOAD_BW`` body weight and the foot turns slower than ``FLAT_RADPS`` are
+foot-flat frames; in them the heel and the toe point must sit at the depth that the contact law
+(Table 1) needs to carry the median load on a flat sole of the foot's length. Each point is moved
+along the foot's ȳ axis by its median height error there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .foot import ContactParams
+from ..model.kinematics import frames, points_world
+from ..model.segments import Model
+
+LOAD_BW = 0.3       # a foot-flat frame: the foot's plate carries at least this (body weights) …
+FLAT_RADPS = 0.5    # … and the foot turns slower than this (rad/s)
+MIN_FLAT_S = 0.05   # less foot-flat time than this (s): that foot is left as the static pose made it
+
+
+def flat_depth(load_n: float, length_m: float, params: ContactParams = ContactParams()) -> float:
+    """Penetration (m) of a flat sole of ``length_m`` carrying ``load_n`` under the volumetric law
+    f = k_h V^h (V = length × depth × 1 m)."""
+    return float((load_n / params.k_h) ** (1.0 / params.h) / length_m)
+
+
+def soles_from_stance(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray],
+                      params: ContactParams = ContactParams()) -> tuple[Model, dict]:
+    """(model with heel and toe points moved, report {foot: {...}}). z (n, 14) the motion at time
+    (n,) s; fy {foot: (n,) N} each foot's measured vertical force at those times."""
+    names = list(model.point_names)
+    local = np.array(model.point_local)
+    bw = model.total_mass * model.gravity
+    report = {}
+    for f in ("r", "l"):
+        ih, it = names.index(f"{f}_heel"), names.index(f"{f}_toe")
+        seg = model.feet[f]
+        theta = np.array([frames(model, zi)[0][seg] for zi in z])
+        flat = (fy[f] > LOAD_BW * bw) & (np.abs(np.gradient(theta, time)) < FLAT_RADPS)
+        if flat.sum() * float(np.median(np.diff(time))) < MIN_FLAT_S:
+            report[f] = {"frames": int(flat.sum()), "moved": False,
+                         "note": f"less than {MIN_FLAT_S} s foot-flat: heel and toe from the static pose"}
+            continue
+        idx = [ih, it]
+        y = np.array([points_world(model, zi, model.point_seg[idx], local[idx])[:, 1] for zi in z[flat]])
+        depth = flat_depth(float(np.median(fy[f][flat])), float(local[it, 0] - local[ih, 0]), params)
+        cos = np.cos(np.median(theta[flat]))
+        shift = -(np.median(y, axis=0) + depth) / cos       # along ȳ, so the median height is −depth
+        local[ih, 1] += shift[0]
+        local[it, 1] += shift[1]
+        report[f] = {"frames": int(flat.sum()), "moved": True, "depth_m": depth,
+                     "heel_shift_m": float(shift[0]), "toe_shift_m": float(shift[1])}
+    return model.replace(point_local=local), report
