@@ -281,8 +281,12 @@ def check_inputs(trial: Trial) -> CheckedInputs:
         inputs["static_pose"] = {"from": str(trial.spec.static_file)}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN frames of missing markers
-        slm = static_landmarks(mmap, static, spec.height_m)
+        hip_notes: list[str] = []
+        slm = static_landmarks(mmap, static, spec.height_m, motion=markers, notes=hip_notes)
         mlm = motion_landmarks(mmap, static, markers, slm)
+    if hip_notes:
+        info.extend(hip_notes)
+        inputs["hip_centres"] = hip_notes
     points = _foot_points(mlm)
     if raw_forces.plates and not raw_forces.feet:
         raw_forces, contacts = assign_plates(raw_forces, markers.time, points)

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import UserError
 from ..io.data import MarkerData
-from .hip_centre import BELL, bell_hip, harrington_hip
+from .hip_centre import HIP_METHODS, check_hip_table, hip_landmark
 from ..io.trc import true_runs
 from .rigid import carry, fill_rigid_gap
 from .segments import HUMAN_SEGMENTS
@@ -28,7 +28,7 @@ LANDMARKS = (
 # the trunk and legs: a model without them is no model of the walk (head and arms may stay neutral)
 REQUIRED = ("r_hip", "l_hip", "neck", "r_knee", "l_knee", "r_ankle", "l_ankle", "r_heel", "l_heel",
             "r_toe", "l_toe")
-METHODS = ("mid", "bell", "harrington", "above_hips")
+METHODS = ("mid", *HIP_METHODS, "above_hips")
 TRUNK_OF_HEIGHT = 0.288  # hip joint → shoulder level, fraction of stature (Winter 2009, Fig. 4.1)
 LEG_OF_HEIGHT = 0.491    # thigh + shank (hip → knee → ankle), fraction of stature (Winter 2009)
 
@@ -104,6 +104,7 @@ def _check_static(where: str, st) -> str:
     method = st.get("method", "mid")
     fmt = "see the README's marker-map format"
     if method == "mid":
+        allowed = ("mid", "offset_m", "extend_from", "extend_m")
         if not _names(st.get("mid")):
             raise UserError(where, "needs mid = [marker names]", "list at least one marker")
         off = st.get("offset_m", [0.0, 0.0, 0.0])
@@ -113,25 +114,15 @@ def _check_static(where: str, st) -> str:
             raise UserError(where, "extend_from and extend_m go together", fmt)
         if "extend_from" in st and (not _names(st["extend_from"]) or not _number(st["extend_m"])):
             raise UserError(where, "extend_from must list markers and extend_m be a number (m)", fmt)
-    elif method in ("bell", "harrington"):
-        back = [k for k in ("psis", "sacral") if k in st]
-        if (st.get("side") not in ("r", "l") or not _names(st.get("asis")) or len(st["asis"]) != 2
-                or len(back) != 1 or not _names(st[back[0]]) or (back == ["psis"] and len(st["psis"]) != 2)):
-            raise UserError(where, f"{method} needs side = 'r'|'l', asis = [right, left] and either "
-                            "psis = [right, left] or sacral = [markers]", fmt)
-        if method == "bell":
-            co = st.get("coefficients", BELL)
-            if not isinstance(co, list | tuple) or len(co) != 3 or not all(_number(v) and 0 <= v < 1 for v in co):
-                raise UserError(where + ".coefficients", "must be 3 fractions of the inter-ASIS width",
-                                "[posterior, inferior, lateral], e.g. [0.19, 0.30, 0.36] (Bell 1990)")
+    elif method in HIP_METHODS:
+        allowed = check_hip_table(where, st, method)
     elif method == "above_hips":
+        allowed = ("fraction_of_height",)
         f = st.get("fraction_of_height", TRUNK_OF_HEIGHT)
         if not (_number(f) and 0.1 <= f <= 0.5):
             raise UserError(where + ".fraction_of_height", "must be a number in 0.1–0.5", f"e.g. {TRUNK_OF_HEIGHT}")
     else:
         raise UserError(where + ".method", f"unknown method {method!r}", _suggest(method, METHODS))
-    allowed = {"mid": ("mid", "offset_m", "extend_from", "extend_m"), "bell": ("side", "asis", "psis", "sacral", "coefficients"),
-               "harrington": ("side", "asis", "psis", "sacral"), "above_hips": ("fraction_of_height",)}[method]
     for key in st:
         if key != "method" and key not in allowed:
             raise UserError(f"{where}.{key}", f"unknown key for method {method!r}", _suggest(key, allowed))
@@ -279,21 +270,20 @@ def _height(out: dict, height_m: float | None, source) -> float:
     return float(np.mean(legs)) / LEG_OF_HEIGHT
 
 
-def static_landmarks(mmap: MarkerMap, static: MarkerData, height_m: float | None = None) -> dict[str, np.ndarray]:
+def static_landmarks(mmap: MarkerMap, static: MarkerData, height_m: float | None = None,
+                     motion: MarkerData | None = None, notes: list[str] | None = None) -> dict[str, np.ndarray]:
     """Landmark positions (3,) m in the static trial (averaged over its frames). ``height_m``
     (stature, m) is used by the 'above_hips' method; without it the stature is estimated from the
-    leg landmarks (Winter's proportions)."""
+    leg landmarks (Winter's proportions). ``motion`` (the walk, oriented like ``static``) is what
+    'functional' hip centres are fitted to; their notes (which centre was used) go to ``notes``."""
     out = {}
     for name, lm in sorted(mmap.landmarks.items(), key=lambda kv: kv[1].static.get("method") == "above_hips"):
         st = lm.static
         method = st.get("method", "mid")
-        if method in ("bell", "harrington"):
-            ra, la = (_mean_of(static, [m], name) for m in st["asis"])
-            back = _mean_of(static, st["psis"] if "psis" in st else st["sacral"], name)
-            if method == "bell":
-                out[name] = bell_hip(ra, la, back, st["side"], st.get("coefficients", BELL))
-            else:
-                out[name] = harrington_hip(ra, la, back, st["side"])
+        if method in HIP_METHODS:
+            out[name], note = hip_landmark(st, lambda names, n=name: _mean_of(static, names, n), motion)
+            if note and notes is not None:
+                notes.append(note)
         elif method == "above_hips":
             if "r_hip" not in out or "l_hip" not in out:
                 raise UserError(mmap.source, f"landmark {name}: 'above_hips' needs the r_hip and l_hip landmarks",
