@@ -155,3 +155,28 @@ def test_a_wrong_lateral_coordinate_moves_the_sagittal_centre_little(dz_m):
     P = local(walk(flexion_amp_deg=20.0, noise_m=0.001), ["RTH0", "RTH1", "RTH2", "RTH3"])
     c, _, _ = functional_centre(P, TRUE_R[2] + dz_m)
     assert np.linalg.norm(c[:2] - TRUE_R[:2]) < 0.005, c
+
+
+def test_shipped_walk_thigh_artefact_puts_the_functional_centre_in_front_and_is_caught():
+    # the shipped subject's walk (real markers): the thigh clusters' centre of rotation lies 2.5 and
+    # 4 cm in front of Harrington's (soft-tissue artefact; OpenSim's model puts it 3.8 cm behind);
+    # the default checks keep the right (within 3 cm) and reject the left
+    from gaitfd.io.trc import read_trc
+    from gaitfd.io.trial import default_trial_path
+    d = default_trial_path().parent
+    walk_md, static = read_trc(d / "subject01_walk.trc"), read_trc(d / "subject01_static.trc")
+    mean = lambda names: np.mean([np.nanmean(static.marker(m), 0) for m in names], axis=0)  # noqa: E731
+    ra, la, back = mean(["R.ASIS"]), mean(["L.ASIS"]), mean(["V.Sacral"])
+    o, ex, ey, ez = pelvis_frame(ra, la, back)
+    to_pelvis = lambda p: np.array([ex, ey, ez]) @ (p - o)  # noqa: E731
+    shift = {}
+    for s, S in (("r", "R"), ("l", "L")):
+        st = {"method": "functional", "side": s, "asis": ["R.ASIS", "L.ASIS"], "sacral": ["V.Sacral"],
+              "thigh": [f"{S}.Thigh.Upper", f"{S}.Thigh.Front", f"{S}.Thigh.Rear"]}
+        h = to_pelvis(harrington_hip(ra, la, back, s))
+        got, note = hip_landmark({**st, "max_shift_m": 0.2}, mean, walk_md)
+        shift[s] = to_pelvis(got) - h
+        assert "used (flexion range" in note
+        _, note = hip_landmark(st, mean, walk_md)
+        assert ("rejected" in note) == (s == "l"), note
+    assert 0.020 < shift["r"][0] < 0.030 and 0.035 < shift["l"][0] < 0.045, shift
