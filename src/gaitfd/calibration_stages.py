@@ -14,6 +14,7 @@ from .errors import UserError
 from .prep.events import longest_window
 
 FEET_CHECKPOINT = "calibrate_feet.checkpoint.npz"
+FEET_LOOP_CHECKPOINT = "calibrate_feet_loop.checkpoint.npz"
 WEIGHTS_CHECKPOINT = "tune_weights.checkpoint.npz"
 
 
@@ -111,3 +112,41 @@ def tune_weights_stage(args, rep, out: Path, subject, inv, feet, summary: dict):
     rep.info(f"  weights: objective {tw.cost_m * 100:.2f} cm (uniform {tw.uniform_cost_m * 100:.2f} cm), "
              f"{tw.evaluations} simulations in {tw.wall_s:.1f} s")
     return tw.weights
+
+
+def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: dict):
+    """CMA-ES over the soles and contact parameters on simulated case-2 runs (gaitfd.calibrate.
+    feet_loop) from ``feet``; writes feet.toml (over the GA's), feet_boundaries.png and
+    convergence_feet_loop.png; summary.json ``feet_loop``."""
+    from .analysis.figures import plot_convergence
+    from .calibrate.feet_loop import GENERATIONS, POPSIZE, LoopFeetObjective, calibrate_feet_loop
+    from .contact.foot import write_feet_toml
+    from .simulate import build_reference
+
+    _progress_logging(rep)
+    wins = tuning_windows(subject)
+    refs = [build_reference(subject, inv, w, 1e-3) for w in wins]
+    meas = [np.stack([np.column_stack([np.interp(r.t, inv.time, inv.measured[f][:, c]) for c in (0, 1)])
+                      for f in ("r", "l")], axis=1) for r in refs]
+    rep.info(f"calibrating feet in the loop: CMA-ES (pycma), {GENERATIONS} generations × {POPSIZE}, seed "
+             f"{args.seed}, simulated case 2 against the plates on " + ", ".join(f"{a:.3f}–{b:.3f} s" for a, b in wins))
+    obj = LoopFeetObjective(subject.model, feet, refs, meas, weights)
+    cal = calibrate_feet_loop(obj, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
+                              checkpoint=out / FEET_LOOP_CHECKPOINT, resume=args.resume,
+                              progress=rep.tty and not rep.quiet)
+    p = cal.feet.params
+    write_feet_toml(out / "feet.toml", cal.feet, [
+        f"calibrated by gaitfd (GA along the captured motion, then CMA-ES in the loop: seed {cal.seed}, "
+        f"popsize {cal.popsize}, generations {cal.generations}, evaluations {cal.evaluations})",
+        f"in-loop objective (RMSE / 1 cm + vertical GRF / 5 % BW + horizontal GRF / 5 % BW): "
+        f"{cal.start_cost:.4f} -> {cal.cost:.4f}"])
+    h = cal.optimize.history
+    plot_convergence(out / "convergence_feet_loop.png", np.c_[h["evaluations"], h["best"], h["gen_mean"]],
+                     "in-loop cost (-)", title="Feet calibration in the loop (CMA-ES)")
+    summary["feet_loop"] = {**cal.summary(), "windows_s": [list(w) for w in wins]}
+    a, b = cal.start_metrics[0], cal.metrics[0]
+    rep.info(f"  feet in the loop: case 2 on {wins[0][0]:.3f}–{wins[0][1]:.3f} s: RMSE {100 * a['rmse_m']:.2f} → "
+             f"{100 * b['rmse_m']:.2f} cm, vertical GRF {a['vertical_pct_bw']:.1f} → {b['vertical_pct_bw']:.1f} % BW, "
+             f"horizontal {a['horizontal_pct_bw']:.1f} → {b['horizontal_pct_bw']:.1f} % BW; k_h {p.k_h:.3g}, "
+             f"a_h {p.a_h:.3g}, mu {p.mu_f:.2f}; {cal.evaluations} simulations in {cal.wall_s:.1f} s")
+    return cal.feet

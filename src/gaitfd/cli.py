@@ -125,6 +125,12 @@ def _opt_args(p, budgets=True):
     p.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
 
 
+def _feet_method(p):
+    p.add_argument("--method", dest="feet_method", choices=("loop", "paper"), default="loop",
+                   help="feet: 'paper' the paper's GA along the captured motion only; 'loop' (default) "
+                        "then CMA-ES on simulated case-2 runs against the plates (soles, k_h, a_h, mu)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="gaitfd", description="Underactuated control-based forward dynamics of captured gait.")
     ap.add_argument("--version", action="version", version=f"gaitfd {__version__}")
@@ -139,10 +145,13 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     _sim_args(p)
 
-    p = sub.add_parser("calibrate-feet", help="fit the soles to the consistent ground reactions (GA)")
+    p = sub.add_parser("calibrate-feet", help="fit the soles: along the captured motion (GA), then in the loop (CMA-ES)")
     _trial_arg(p)
     _common(p)
     _opt_args(p)
+    _feet_method(p)
+    p.add_argument("--weights", metavar="FILE",
+                   help="--method loop: the case-2 weights simulated (default: the trial's, else uniform)")
 
     p = sub.add_parser("tune-weights", help="tune the case-2 (or case-3) output weights (CMA-ES)")
     _trial_arg(p)
@@ -159,6 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     _opt_args(p, budgets=False)
     _sim_args(p, files=False)
+    _feet_method(p)
 
     p = sub.add_parser("report", help="rebuild figures and report.html from a results folder")
     p.add_argument("dir", metavar="DIR", help="a results folder written by simulate or run")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from . import results
 from .calibration_stages import (  # noqa: F401  (tuning_windows: part of the API)
-    _progress_logging, calibrate_feet_stage, tune_weights_stage, tuning_windows,
+    _progress_logging, calibrate_feet_stage, loop_feet_stage, tune_weights_stage, tuning_windows,
 )
 from .errors import UserError
 
@@ -52,7 +52,13 @@ def cmd_calibrate_feet(args, rep) -> int:
     trial, checked = load_checked(args, rep)
     subject, inv = prepare(args, rep, trial, checked)
     summary = {"trial": trial.spec.name, "window": {"start_s": subject.window[0], "end_s": subject.window[1]}}
-    calibrate_feet_stage(args, rep, out, subject, inv, summary)
+    feet = calibrate_feet_stage(args, rep, out, subject, inv, summary)
+    if args.feet_method == "loop":
+        from .control.weights import read_weights_toml
+
+        w_path = Path(args.weights) if args.weights else trial.spec.calibration_weights
+        weights = read_weights_toml(w_path) if w_path else None
+        loop_feet_stage(args, rep, out, subject, inv, feet, weights, summary)
     results.write_json(out / "summary.json", summary)
     rep.info(f"results in {out}/ (feet.toml)")
     return 0
@@ -99,10 +105,13 @@ def cmd_run(args, rep) -> int:
     args.generations = args.popsize = None  # each optimiser's default budget
     feet = calibrate_feet_stage(args, rep, out, subject, inv, extra)
     weights = tune_weights_stage(args, rep, out, subject, inv, feet, extra)
+    if args.feet_method == "loop":
+        feet = loop_feet_stage(args, rep, out, subject, inv, feet, weights, extra)
     settings = {"cases": args.cases, "step_ms": args.step_ms, "seed": args.seed, "workers": args.workers,
                 "case3_grf_weights": list(args.case3_grf_weights or ()) or "derived",
                 "case1_outputs": args.case1_outputs,
-                "scheduler": args.scheduler, "feet": "calibrated (GA) in this run",
+                "scheduler": args.scheduler,
+                "feet": "calibrated in this run: " + ("GA, then in the loop (CMA-ES)" if args.feet_method == "loop" else "GA (the paper)"),
                 "weights": "tuned (CMA-ES) in this run", "gains": {"cp": 1e3, "cv": 2 * 1e3 ** 0.5, "kp": 1e3},
                 "trial_file": str(trial.spec.path)}
     code = simulate_all(args, rep, out, subject, inv, feet, weights, settings, extra, write_calibration=False)

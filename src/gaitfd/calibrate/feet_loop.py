@@ -1,0 +1,145 @@
+"""Feet calibrated in the loop (beyond the paper): the soles and, within physical ranges, the contact
+law's k_h, a_h and μ fitted so that the *simulated* case-2 reactions match the plates while the
+motion is still tracked.
+
+The paper fits the soles along the captured motion (kinematics only: ``feet_objective``); what a
+sole does there is not what it does in a simulation, where the controller, the unactuated base and
+the feet interact. Here every candidate is simulated (case 2, the given weights, the tuning
+windows) and scored, dimensionless, per window:
+
+    cost = RMSE / 1 cm + vertical GRF RMSE / (5 % BW) + horizontal GRF RMSE / (5 % BW)
+
+(GRF RMSE against the plates' forces, both feet pooled); a run that loses the motion scores
+FAIL_BASE + FAIL_SLOPE × the fraction of the window left. Design variables (CMA-ES, pycma): the 20
+ordinate offsets from the start soles (mm, within [−LOWER_MM, +UPPER_MM]), log k_h/k_h0 and
+log a_h/a_h0 (within ±ln 3), μ (within MU_RANGE). Deterministic: same seed, same feet.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.metrics import point_rmse
+from ..contact.foot import N_KNOTS, Feet, FootShape
+from ..simulate import Reference, simulate_case
+from .cmaes import CMAConfig, CMAES
+from .optimize import OptimizeResult, minimize
+from .parallel import Evaluator
+
+LOWER_MM, UPPER_MM = 5.0, 15.0
+LOG_RANGE = np.log(3.0)
+MU_RANGE = (0.2, 0.9)
+SIGMA0 = 0.3                 # in the scaled space (1 = 10 mm, or a factor e, or Δμ = 1)
+GENERATIONS, POPSIZE = 30, 12
+SCALES = (0.01, 0.05, 0.05)  # m, body weights, body weights
+FAIL_BASE, FAIL_SLOPE = 20.0, 40.0
+N_X = 2 * N_KNOTS + 3
+
+
+def feet_from_x(start: Feet, x) -> Feet:
+    """Feet for design vector x (23,): [Δȳ_r (10), Δȳ_l (10)] / 10 mm, log k_h factor, log a_h
+    factor, μ."""
+    x = np.asarray(x, float)
+    dy = 0.01 * x[:2 * N_KNOTS].reshape(2, N_KNOTS)
+    p = start.params
+    params = replace(p, k_h=p.k_h * float(np.exp(x[-3])), a_h=p.a_h * float(np.exp(x[-2])), mu_f=float(x[-1]))
+    return Feet(FootShape(start.r.x, start.r.y + dy[0]), FootShape(start.l.x, start.l.y + dy[1]), params)
+
+
+def bounds(start: Feet) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x0, lower, upper) of the design vector around the start feet."""
+    n = 2 * N_KNOTS
+    x0 = np.r_[np.zeros(n + 2), np.clip(start.params.mu_f, *MU_RANGE)]
+    lower = np.r_[np.full(n, -LOWER_MM / 10), -LOG_RANGE, -LOG_RANGE, MU_RANGE[0]]
+    upper = np.r_[np.full(n, UPPER_MM / 10), LOG_RANGE, LOG_RANGE, MU_RANGE[1]]
+    return x0, lower, upper
+
+
+class LoopFeetObjective:
+    """Picklable, deterministic cost of x (see the module docstring) over the references; measured:
+    per reference the plates' (fx, fy) per foot on its grid, (n, 2, 2) [foot, (fx, fy)]."""
+
+    def __init__(self, model, start: Feet, refs: list[Reference], measured: list, weights=None):
+        self.model, self.start, self.refs = model, start, list(refs)
+        self.measured = [np.asarray(m, float) for m in measured]
+        self.weights = None if weights is None else np.asarray(weights, float)
+        self.bw = model.total_mass * model.gravity
+
+    def metrics(self, x, i: int) -> dict:
+        """rmse_m, vertical/horizontal GRF RMSE (% BW), completed, the fraction of the window left."""
+        ref, meas = self.refs[i], self.measured[i]
+        res = simulate_case(self.model, ref, feet_from_x(self.start, x), 2, self.weights, warmup=False)
+        n = res.traj.t.shape[0]
+        err = res.wrench[:, :, :2] - meas[:n]
+        rms = lambda a: float(np.sqrt(np.mean(np.square(a))))
+        return {"rmse_m": point_rmse(self.model, ref.z, res.traj.z), "vertical_pct_bw": 100 * rms(err[:, :, 1]) / self.bw,
+                "horizontal_pct_bw": 100 * rms(err[:, :, 0]) / self.bw, "completed": bool(res.completed),
+                "left": float((ref.t[-1] - res.traj.t[-1]) / (ref.t[-1] - ref.t[0]))}
+
+    def score(self, x, i: int) -> float:
+        m = self.metrics(x, i)
+        if not m["completed"]:
+            return FAIL_BASE + FAIL_SLOPE * m["left"]
+        s_rmse, s_v, s_h = SCALES
+        return m["rmse_m"] / s_rmse + m["vertical_pct_bw"] / (100 * s_v) + m["horizontal_pct_bw"] / (100 * s_h)
+
+    def __call__(self, x) -> float:
+        return float(np.mean([self.score(x, i) for i in range(len(self.refs))]))
+
+    def fingerprint(self) -> str:
+        h = np.concatenate([np.r_[r.t[[0, -1]], r.z[0], r.z[-1]] for r in self.refs]
+                           + [self.start.r.y, self.start.l.y, self.start.params.as_array()]
+                           + ([self.weights] if self.weights is not None else []))
+        return f"feetloop:{self.model.total_mass:.6f}:{np.round(h, 9).tobytes().hex()[:64]}"
+
+
+@dataclass(frozen=True)
+class LoopFeetCalibration:
+    feet: Feet
+    cost: float
+    start_cost: float
+    start_metrics: list
+    metrics: list
+    seed: int
+    popsize: int
+    generations: int
+    evaluations: int
+    wall_s: float
+    backend: str
+    resumed_from: int
+    optimize: OptimizeResult
+
+    def summary(self) -> dict:
+        p = self.feet.params
+        return {"method": "loop", "objective": self.cost, "start_objective": self.start_cost,
+                "objective_terms": "RMSE / 1 cm + vertical GRF RMSE / 5 % BW + horizontal GRF RMSE / 5 % BW, per window",
+                "start": self.start_metrics, "calibrated": self.metrics,
+                "contact_params": {"k_h": p.k_h, "h": p.h, "a_h": p.a_h, "mu_f": p.mu_f, "v_s": p.v_s},
+                "seed": self.seed, "popsize": self.popsize, "generations": self.generations,
+                "evaluations": self.evaluations, "wall_s": self.wall_s, "backend": self.backend,
+                "resumed_from": self.resumed_from}
+
+
+def calibrate_feet_loop(objective: LoopFeetObjective, generations: int = GENERATIONS, popsize: int = POPSIZE,
+                        seed: int = 0, workers: int | None = None, scheduler: str | None = None,
+                        checkpoint: str | Path | None = None, resume: bool = False,
+                        progress: bool | None = None) -> LoopFeetCalibration:
+    """CMA-ES from the start feet; the start is kept if nothing beat it."""
+    t0 = time.perf_counter()
+    x0, lower, upper = bounds(objective.start)
+    config = CMAConfig(x0=x0, sigma0=SIGMA0, lower=lower, upper=upper, popsize=popsize,
+                       generations=generations, seed=seed)
+    with Evaluator(workers=workers, scheduler=scheduler) as ev:
+        res = minimize(objective, CMAES, config, evaluator=ev, checkpoint=checkpoint, resume=resume,
+                       progress=progress, label="calibrating feet in the loop")
+        backend = ev.backend
+    start = objective(x0)
+    x = res.x if res.f <= start else x0
+    per = lambda v: [objective.metrics(v, i) for i in range(len(objective.refs))]
+    return LoopFeetCalibration(feet_from_x(objective.start, x), min(res.f, start), start, per(x0), per(x),
+                               seed, popsize, res.generations, res.evaluations, time.perf_counter() - t0,
+                               backend, res.resumed_from, res)

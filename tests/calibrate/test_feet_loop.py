@@ -1,0 +1,63 @@
+"""Feet calibrated in the loop: CMA-ES on simulated case-2 runs against the plates."""
+
+import numpy as np
+import pytest
+
+from gaitfd.calibrate.feet_loop import (FAIL_BASE, LOWER_MM, MU_RANGE, UPPER_MM, LoopFeetObjective, bounds,
+                                        calibrate_feet_loop, feet_from_x)
+from gaitfd.contact.foot import Feet, FootShape, default_feet
+from gaitfd.simulate import build_reference
+
+
+def _raised(feet: Feet, dy: float) -> Feet:
+    return Feet(FootShape(feet.r.x, feet.r.y + dy), FootShape(feet.l.x, feet.l.y + dy), feet.params)
+
+
+@pytest.fixture(scope="module")
+def problem(subject_inverse):
+    subject, inv = subject_inverse
+    w0 = subject.window[0]
+    ref = build_reference(subject, inv, (w0, w0 + 0.3), 1e-3)
+    meas = np.stack([np.column_stack([np.interp(ref.t, inv.time, inv.measured[f][:, c]) for c in (0, 1)])
+                     for f in ("r", "l")], axis=1)
+    return subject.model, ref, meas
+
+
+def test_the_design_vector_maps_onto_soles_and_contact_law(problem):
+    model = problem[0]
+    start = default_feet(model)
+    x0, lo, hi = bounds(start)
+    assert np.all(lo <= x0) and np.all(x0 <= hi)
+    assert lo[0] == -LOWER_MM / 10 and hi[0] == UPPER_MM / 10 and (lo[-1], hi[-1]) == MU_RANGE
+    same = feet_from_x(start, x0)
+    np.testing.assert_array_equal(same.r.y, start.r.y)
+    assert same.params == start.params
+    x = x0.copy()
+    x[3], x[12], x[-3], x[-2], x[-1] = 0.5, -0.2, np.log(2.0), -np.log(2.0), 0.5
+    f = feet_from_x(start, x)
+    assert f.r.y[3] - start.r.y[3] == pytest.approx(0.005) and f.l.y[2] - start.l.y[2] == pytest.approx(-0.002)
+    assert f.params.k_h == pytest.approx(2 * start.params.k_h) and f.params.a_h == pytest.approx(start.params.a_h / 2)
+    assert f.params.mu_f == 0.5 and f.params.h == start.params.h
+
+
+def test_a_lost_run_scores_above_any_completed_one(problem):
+    model, ref, meas = problem
+    obj = LoopFeetObjective(model, _raised(default_feet(model), -0.1), [ref], [meas])
+    x0 = bounds(obj.start)[0]
+    m = obj.metrics(x0, 0)
+    assert not m["completed"]                       # soles 10 cm in the ground: above 3 BW
+    assert obj(x0) >= FAIL_BASE
+
+
+def test_floating_soles_are_brought_down_to_the_plates_forces(problem):
+    model, ref, meas = problem
+    start = _raised(default_feet(model), 0.006)     # 6 mm too high: the feet barely carry the body
+    obj = LoopFeetObjective(model, start, [ref], [meas])
+    a = calibrate_feet_loop(obj, generations=5, popsize=8, seed=3, workers=1)
+    before, after = a.start_metrics[0], a.metrics[0]
+    assert before["completed"] and after["completed"]
+    assert after["vertical_pct_bw"] < 0.8 * before["vertical_pct_bw"], (before, after)
+    assert a.cost < a.start_cost
+    b = calibrate_feet_loop(obj, generations=5, popsize=8, seed=3, workers=1)
+    np.testing.assert_array_equal(a.feet.r.y, b.feet.r.y)            # same seed, same feet
+    assert a.feet.params == b.feet.params
