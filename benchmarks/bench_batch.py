@@ -56,6 +56,23 @@ def run(trials: list[Path], out: Path, workers: int, figures: bool) -> float:
     return wall
 
 
+BURN = "import time\nt = time.perf_counter()\ns = 0\nfor i in range(15_000_000):\n    s += i * i\n"
+
+
+def machine_ceiling(rounds: int = 3) -> float:
+    """The machine's own 2-process ceiling: wall time of 2·rounds independent pure-Python loops run
+    one at a time over the same run two at a time. On a host that gives a VM's vCPUs less than a
+    core each this is well below 2, and no batch can beat it."""
+    def wall(parallel: int) -> float:
+        t0 = time.perf_counter()
+        for _ in range(2 * rounds // parallel):
+            procs = [subprocess.Popen([sys.executable, "-c", BURN]) for _ in range(parallel)]
+            for p in procs:
+                p.wait()
+        return time.perf_counter() - t0
+    return wall(1) / wall(2)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=8)
@@ -69,11 +86,15 @@ def main() -> None:
         load0 = os.getloadavg()[0]
         walls = {w: run(trials, tmp / f"w{w}", w, not a.no_figures) for w in (1, 2)}
         load1 = os.getloadavg()[0]
+    ceiling = machine_ceiling()
     for w, s in walls.items():
         print(f"batch of {a.trials} trials on {w} worker(s): {s:6.1f} s  ({60 * a.trials / s:5.2f} trials/min)")
     print(f"one-trial batch (the fixed cost + one trial): {fixed:.1f} s")
-    print(f"throughput ratio 2 workers / 1 worker: {walls[1] / walls[2]:.2f}x (target >= 1.8x); "
+    ratio = walls[1] / walls[2]
+    print(f"throughput ratio 2 workers / 1 worker: {ratio:.2f}x (target >= 1.8x); "
           f"{os.cpu_count()} cores, load average {load0:.1f} before, {load1:.1f} after")
+    print(f"this machine's ceiling (two independent pure-Python processes vs one): {ceiling:.2f}x; "
+          f"the batch reaches {100 * (ratio - 1) / max(ceiling - 1, 1e-9):.0f} % of the speed-up the machine allows")
 
 
 if __name__ == "__main__":

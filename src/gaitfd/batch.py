@@ -118,7 +118,12 @@ def _client(workers: int | None, scheduler: str | None):
         except (OSError, TimeoutError) as e:
             raise UserError(f"--scheduler {scheduler}", f"cannot connect ({e})",
                             "start a scheduler there or omit --scheduler") from None
+    import dask
+
     n = workers or os.cpu_count() or 1
+    # the workers' statistical profiler samples the task's stack every 10 ms, which costs a
+    # Python-heavy trial (IK, figures) time; nobody reads it here
+    dask.config.set({"distributed.worker.profile.enabled": False})
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                            dashboard_address=None)
     return Client(cluster), cluster

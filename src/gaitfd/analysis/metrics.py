@@ -74,8 +74,9 @@ def grf_errors(t, wrench, t_ref, ref: dict, bw: float, cop_min_fraction: float =
 
 def stance_slip(model, t, z, zd, wrench, min_fraction: float = 0.1) -> dict:
     """Per foot, the slip (m) of each simulated stance (normal force above ``min_fraction`` of body
-    weight): the path length ∫|v| dt of the foot's material point under the centre of pressure
-    (zero for a foot that rolls without sliding, whatever its CoP does)."""
+    weight): the sliding path ∫|v_x| dt of the foot's material point under the centre of pressure
+    (its velocity along the ground; zero for a foot that rolls without sliding, whatever its CoP
+    does)."""
     from ..model.kinematics import frames, point_velocity
 
     bw = model.total_mass * model.gravity
@@ -89,7 +90,7 @@ def stance_slip(model, t, z, zd, wrench, min_fraction: float = 0.1) -> dict:
             c, s = np.cos(theta[seg]), np.sin(theta[seg])
             d = np.array([wrench[i, k, 2], 0.0]) - origin[seg]
             local = (c * d[0] + s * d[1], -s * d[0] + c * d[1])
-            speed[i] = float(np.linalg.norm(point_velocity(model, z[i], zd[i], seg, local)))
+            speed[i] = abs(float(point_velocity(model, z[i], zd[i], seg, local)[0]))
         edges = np.flatnonzero(np.diff(np.r_[0, loaded.astype(np.int8), 0]))
         dt = np.gradient(t) if t.shape[0] > 1 else np.zeros(1)
         out[f] = [float(np.sum(speed[a:b] * dt[a:b])) for a, b in zip(edges[::2], edges[1::2])]

@@ -110,8 +110,9 @@ def _status(c: Mapping) -> str:
     if c.get("completed", True):
         return "completed"
     f = c.get("failure") or {}
-    return (f"failed at {number(f.get('time_s'))} s: {f.get('reason', '')}" if f
-            else f"failed: {c.get('message', '')}")
+    word = "lost" if c.get("lost") else "failed"
+    return (f"{word} at {number(f.get('time_s'))} s: {f.get('reason', '')}" if f
+            else f"{word}: {c.get('message', '')}")
 
 
 def _residual(c: Mapping) -> str:
@@ -185,6 +186,11 @@ def _warnings(summary: Mapping, cases: Mapping) -> str:
         items.append("No calibrated feet: the default soles were used (run gaitfd calibrate-feet).")
     if s.get("weights") == "uniform":
         items.append("No case-2 weights: uniform weights were used (run gaitfd tune-weights).")
+    ct = summary.get("contact_timing") or {}
+    if ct and not ct.get("holds", True):
+        items.append(f"Along the captured motion the model's feet meet the ground up to "
+                     f"{number(1000 * ct.get('max_abs_error_s', 0.0), 0)} ms away from when the plates say "
+                     f"(target ±{number(1000 * ct.get('tolerance_s', 0.02), 0)} ms; contact_timing in summary.json).")
     fixed = get(summary, "ik", "fixed_coordinates") or []
     if fixed:
         items.append("Kept at neutral (no landmarks): " + ", ".join(label(c) for c in fixed) + ".")
