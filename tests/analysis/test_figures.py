@@ -91,7 +91,11 @@ def test_grf_panels_and_cop_mask(tmp_path, grf):
     assert _has_color(rgb, BLUE)
     fig = F.grf._grf_figure(tg, meas, cons, sim, True, None, 20.0)
     assert [ax.get_title() for ax in fig.axes[:3]] == ["Right foot", "Left foot", ""]
-    assert len(fig.axes) == 6                   # 3 rows (fy, fx, CoP) × 2 feet
+    assert len(fig.axes) == 10                  # 5 rows (fy, fx, CoP, fy error, fx error) × 2 feet
+    e = sim["case 2"][1]["r"][:, 1] - np.interp(t, tg, meas["r"][:, 1])
+    texts = [x.get_text() for x in fig.axes[6].texts]              # the right foot's vertical error row
+    assert texts == [f"case 2: RMS {np.sqrt(np.mean(e ** 2)):.0f} N"]
+    assert len(F.grf._grf_figure(tg, meas, cons, None, True, None, 20.0).axes) == 6   # no errors without a simulation
     w = grf_series(tg)
     px = F.grf._cop_masked(w, 20.0)
     assert np.all(np.isnan(px[w[:, 1] <= 20.0])) and np.all(np.isfinite(px[w[:, 1] > 20.0]))

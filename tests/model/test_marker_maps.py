@@ -324,5 +324,5 @@ def test_shipped_maps_resolve_on_their_marker_sets(case):
                                                       ["R_FLE"] if case == "isb" else ["RKNE"])
     model, geom = build_subject_model(mmap, data, 70.0, height_m=1.75)
     assert 0.40 < geom.thigh < 0.50 and 0.40 < geom.shank < 0.48
-    assert 0.22 < geom.toe[0] - geom.heel[0] < 0.26   # toe marker moved 5–6 cm towards the toe tip
+    assert 0.15 < geom.toe[0] - geom.heel[0] < 0.21   # heel to the metatarsal heads (the rigid foot ends there)
     assert 0.40 < geom.neck[1] < 0.55
