@@ -8,8 +8,11 @@ the feet interact. Here every candidate is simulated (case 2, the given weights,
 windows) and scored, dimensionless, per window:
 
     cost = RMSE / 1 cm + vertical GRF RMSE / (5 % BW) + horizontal GRF RMSE / (5 % BW)
+           + mean |contact timing error| / 20 ms + 0.5 × (missed + extra contact events)
 
-(GRF RMSE against the plates' forces, both feet pooled); a run that loses the motion scores
+(GRF RMSE against the plates' forces, both feet pooled; contact timing of the simulated feet
+against the plates, ``gaitfd.analysis.contact_timing``: a foot that lands early or scuffs the
+ground in swing costs); a run that loses the motion scores
 FAIL_BASE + FAIL_SLOPE × the fraction of the window left. Design variables (CMA-ES, pycma): the 20
 ordinate offsets from the start soles (mm, within [−LOWER_MM, +UPPER_MM]), log k_h/k_h0 and
 log a_h/a_h0 (within ±ln 3), μ (within MU_RANGE). Deterministic: same seed, same feet.
@@ -23,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis.contact_timing import TOLERANCE_S, contact_timing
 from ..analysis.metrics import point_rmse
 from ..contact.foot import N_KNOTS, Feet, FootShape
 from ..simulate import Reference, simulate_case
@@ -37,6 +41,7 @@ SIGMA0 = 0.3                 # in the scaled space (1 = 10 mm, or a factor e, or
 GENERATIONS, POPSIZE = 30, 12
 SCALES = (0.01, 0.05, 0.05)  # m, body weights, body weights
 FAIL_BASE, FAIL_SLOPE = 20.0, 40.0
+EVENT_COST = 0.5             # per contact event missed or added (a foot that scuffs in swing: 2)
 N_X = 2 * N_KNOTS + 3
 
 
@@ -76,16 +81,22 @@ class LoopFeetObjective:
         n = res.traj.t.shape[0]
         err = res.wrench[:, :, :2] - meas[:n]
         rms = lambda a: float(np.sqrt(np.mean(np.square(a))))
+        ct = contact_timing(res.traj.t, res.wrench[:, :, 1], meas[:n, :, 1], self.bw)
+        errs = [abs(e) for f in ("r", "l") for e in ct[f]["heel_strike_error_s"] + ct[f]["toe_off_error_s"]
+                if e is not None]
         return {"rmse_m": point_rmse(self.model, ref.z, res.traj.z), "vertical_pct_bw": 100 * rms(err[:, :, 1]) / self.bw,
                 "horizontal_pct_bw": 100 * rms(err[:, :, 0]) / self.bw, "completed": bool(res.completed),
-                "left": float((ref.t[-1] - res.traj.t[-1]) / (ref.t[-1] - ref.t[0]))}
+                "left": float((ref.t[-1] - res.traj.t[-1]) / (ref.t[-1] - ref.t[0])),
+                "timing_mean_abs_s": float(np.mean(errs)) if errs else 0.0,
+                "timing_bad_events": int(sum(ct[f]["missed_events"] + ct[f]["extra_events"] for f in ("r", "l")))}
 
     def score(self, x, i: int) -> float:
         m = self.metrics(x, i)
         if not m["completed"]:
             return FAIL_BASE + FAIL_SLOPE * m["left"]
         s_rmse, s_v, s_h = SCALES
-        return m["rmse_m"] / s_rmse + m["vertical_pct_bw"] / (100 * s_v) + m["horizontal_pct_bw"] / (100 * s_h)
+        return (m["rmse_m"] / s_rmse + m["vertical_pct_bw"] / (100 * s_v) + m["horizontal_pct_bw"] / (100 * s_h)
+                + m["timing_mean_abs_s"] / TOLERANCE_S + EVENT_COST * m["timing_bad_events"])
 
     def __call__(self, x) -> float:
         return float(np.mean([self.score(x, i) for i in range(len(self.refs))]))
@@ -116,7 +127,7 @@ class LoopFeetCalibration:
     def summary(self) -> dict:
         p = self.feet.params
         return {"method": "loop", "objective": self.cost, "start_objective": self.start_cost,
-                "objective_terms": "RMSE / 1 cm + vertical GRF RMSE / 5 % BW + horizontal GRF RMSE / 5 % BW, per window",
+                "objective_terms": "RMSE / 1 cm + vertical GRF RMSE / 5 % BW + horizontal GRF RMSE / 5 % BW + mean |contact timing error| / 20 ms + 0.5 per missed or extra contact event, per window",
                 "start": self.start_metrics, "calibrated": self.metrics,
                 "contact_params": {"k_h": p.k_h, "h": p.h, "a_h": p.a_h, "mu_f": p.mu_f, "v_s": p.v_s},
                 "seed": self.seed, "popsize": self.popsize, "generations": self.generations,
