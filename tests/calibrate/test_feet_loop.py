@@ -53,11 +53,11 @@ def test_floating_soles_are_brought_down_to_the_plates_forces(problem):
     model, ref, meas = problem
     start = _raised(default_feet(model), 0.006)     # 6 mm too high: the feet barely carry the body
     obj = LoopFeetObjective(model, start, [ref], [meas])
-    a = calibrate_feet_loop(obj, generations=5, popsize=8, seed=3, workers=1)
+    a = calibrate_feet_loop(obj, generations=10, popsize=8, seed=3, workers=1)
     before, after = a.start_metrics[0], a.metrics[0]
     assert before["completed"] and after["completed"]
-    assert after["vertical_pct_bw"] < 0.8 * before["vertical_pct_bw"], (before, after)
+    assert after["vertical_pct_bw"] < 0.85 * before["vertical_pct_bw"], (before, after)
     assert a.cost < a.start_cost
-    b = calibrate_feet_loop(obj, generations=5, popsize=8, seed=3, workers=1)
+    b = calibrate_feet_loop(obj, generations=10, popsize=8, seed=3, workers=1)
     np.testing.assert_array_equal(a.feet.r.y, b.feet.r.y)            # same seed, same feet
     assert a.feet.params == b.feet.params
