@@ -123,9 +123,9 @@ def _client(workers: int | None, scheduler: str | None):
     n = workers or os.cpu_count() or 1
     # the workers' statistical profiler samples the task's stack every 10 ms, which costs a
     # Python-heavy trial (IK, figures) time; nobody reads it here
-    dask.config.set({"distributed.worker.profile.enabled": False})
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None)
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None)
     return Client(cluster), cluster
 
 

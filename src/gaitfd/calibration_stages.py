@@ -47,7 +47,7 @@ def tuning_windows(subject) -> list[tuple[float, float]]:
 
 def calibrate_feet_stage(args, rep, out: Path, subject, inv, summary: dict):
     """GA over the sole ordinates; writes feet.toml, feet_boundaries.png, convergence_feet.png."""
-    from .analysis.figures import plot_convergence, plot_feet_boundaries
+    from .analysis.figures import plot_convergence
     from .calibrate.feet import GENERATIONS, POPSIZE, calibrate_feet, write_feet_result
 
     _progress_logging(rep)
@@ -58,12 +58,8 @@ def calibrate_feet_stage(args, rep, out: Path, subject, inv, summary: dict):
     cal = calibrate_feet(subject, inv, generations=gens, popsize=pop, seed=args.seed,
                          workers=args.workers, scheduler=args.scheduler,
                          checkpoint=out / FEET_CHECKPOINT, resume=args.resume, progress=rep.tty and not rep.quiet)
-    data = write_feet_result(out, cal)
-    pts = dict(zip(subject.model.point_names, subject.model.point_local))
-    plot_feet_boundaries(out / "feet_boundaries.png",
-                         {f: (data[f]["x"], data[f]["y"], data[f]["curve_x"], data[f]["curve_y"]) for f in ("r", "l")},
-                         {f: {"heel": tuple(pts[f"{f}_heel"]), "toe": tuple(pts[f"{f}_toe"]), "ankle": (0.0, 0.0)}
-                          for f in ("r", "l")})
+    write_feet_result(out, cal)
+    results.feet_figure(out / "feet_boundaries.png", subject.model, cal.feet)
     h = cal.optimize.history
     plot_convergence(out / "convergence_feet.png", np.c_[h["evaluations"], h["best"], h["gen_mean"]],
                      "cost (N; moment ×10)", title="Feet calibration (GA)")
@@ -140,6 +136,7 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
         f"popsize {cal.popsize}, generations {cal.generations}, evaluations {cal.evaluations})",
         f"in-loop objective (RMSE / 1 cm + vertical GRF / 5 % BW + horizontal GRF / 5 % BW): "
         f"{cal.start_cost:.4f} -> {cal.cost:.4f}"])
+    results.feet_figure(out / "feet_boundaries.png", subject.model, cal.feet)
     h = cal.optimize.history
     plot_convergence(out / "convergence_feet_loop.png", np.c_[h["evaluations"], h["best"], h["gen_mean"]],
                      "in-loop cost (-)", title="Feet calibration in the loop (CMA-ES)")

@@ -45,12 +45,14 @@ CAPTIONS = {
     "feet_boundaries": "Sole splines and their control ordinates in the foot frames (paper's "
                        "Figure 3).",
     "convergence_feet": "Feet calibration (GA): best and median cost per generation.",
+    "convergence_feet_loop": "Feet calibrated in the loop (CMA-ES on simulated case-2 runs): best and "
+                             "median cost per generation.",
     "convergence_weights": "Case-2 weights (CMA-ES): best and median objective per generation.",
 }
 _SECTION_FIGURES = {"headline": ("walk",), "base": ("base_coordinates",),
                     "angles": ("r_hip_angle", "stick_figures"), "grf": ("grf", "l_normal_force"),
                     "ik": ("joint_angles",), "id": ("joint_moments",),
-                    "residuals": ("grf_measured_consistent",), "feet": ("feet_boundaries", "convergence_feet"),
+                    "residuals": ("grf_measured_consistent",), "feet": ("feet_boundaries", "convergence_feet", "convergence_feet_loop"),
                     "weights": ("convergence_weights",)}
 
 _CSS = """

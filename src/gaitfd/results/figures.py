@@ -40,6 +40,21 @@ def inverse_figures(out: Path, subject: Subject, inv: InverseResult) -> list[Pat
     ]
 
 
+def feet_figure(path: Path, model, feet) -> Path:
+    """The feet-boundary figure (the paper's Figure 3) of ``feet`` with the model's heel, toe and
+    ankle marked."""
+    from ..analysis.figures import plot_feet_boundaries
+
+    pts = dict(zip(model.point_names, model.point_local))
+    data, marks = {}, {}
+    for f in ("r", "l"):
+        shp = feet.shape(f)
+        sole = shp.sole(200)
+        data[f] = (shp.x, shp.y, sole[:, 0], sole[:, 1])
+        marks[f] = {"heel": tuple(pts[f"{f}_heel"]), "toe": tuple(pts[f"{f}_toe"]), "ankle": (0.0, 0.0)}
+    return plot_feet_boundaries(path, data, marks)
+
+
 def _z_from(table) -> np.ndarray:
     z = np.array(table.data, float)
     if table.in_degrees:
@@ -51,7 +66,7 @@ def make_figures(out: Path) -> list[Path]:
     """Rebuild every simulation figure and the GIF from the files in ``out``."""
     from ..analysis.animation import stick_gif
     from ..analysis.figures import (
-        LEFT_SEGMENTS, SEGMENTS, plot_base_coordinates, plot_coordinate, plot_feet_boundaries,
+        LEFT_SEGMENTS, SEGMENTS, plot_base_coordinates, plot_coordinate,
         plot_grf, plot_normal_force, plot_stick_figures,
     )
 
@@ -85,15 +100,7 @@ def make_figures(out: Path) -> list[Path]:
         sim = {label(k): (t, {f: d[:, 4 * i:4 * i + 4] for i, f in enumerate(("r", "l"))}) for k, (t, d) in grfs.items()}
         figs.append(plot_grf(out / "grf.png", g.time, meas, cons, sim, window=(ref_t.time[0], ref_t.time[-1])))
     if (out / "feet.toml").exists():
-        feet = read_feet_toml(out / "feet.toml")
-        data, marks = {}, {}
-        for f in ("r", "l"):
-            shp = feet.shape(f)
-            sole = shp.sole(200)
-            data[f] = (shp.x, shp.y, sole[:, 0], sole[:, 1])
-            pts = dict(zip(model.point_names, model.point_local))
-            marks[f] = {"heel": tuple(pts[f"{f}_heel"]), "toe": tuple(pts[f"{f}_toe"]), "ankle": (0.0, 0.0)}
-        figs.append(plot_feet_boundaries(out / "feet_boundaries.png", data, marks))
+        figs.append(feet_figure(out / "feet_boundaries.png", model, read_feet_toml(out / "feet.toml")))
     show = 2 if 2 in cases else (min(cases) if cases else None)
     ref_pts = model_points_trajectory(model, zr)
     if show is not None:
@@ -127,9 +134,8 @@ def rebuild_report(out: Path, figures: bool = True) -> Path:
             figs.append(out / name)
     if (out / "reference_kinematics.sto").exists():
         figs = make_figures(out) + figs
-    if (out / "convergence_weights.png").exists():
-        figs.append(out / "convergence_weights.png")
-    if (out / "convergence_feet.png").exists():
-        figs.append(out / "convergence_feet.png")
+    for name in ("convergence_weights.png", "convergence_feet.png", "convergence_feet_loop.png"):
+        if (out / name).exists():
+            figs.append(out / name)
     settings = summary.get("settings", {})
     return write_report(out / "report.html", f"gaitfd: {summary.get('trial', '')}", summary, figs, settings)
