@@ -224,7 +224,7 @@ def run_cases(rep, subject, inv, feet, weights, cases, step_ms=1.0, grf_weights=
                                 grf_weights=grf_weights, case1_outputs=case1_outputs, lost=lost)
         done[k] = res
         tr = res.traj
-        word = "LOST" if (tr.failure_reason or "").startswith("lost") else "FAILED"
+        word = "LOST" if res.lost else "FAILED"
         state = "completed" if tr.completed else f"{word} at t = {tr.failure_time_s:.3f} s ({tr.failure_reason})"
         rep.info(f"  case {k}: {state}; loop {res.wall_s:.2f} s for {tr.t[-1] - tr.t[0]:.3f} s simulated")
     summary = results.inverse_summary(subject, inv)

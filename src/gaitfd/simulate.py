@@ -112,6 +112,11 @@ class CaseResult:
     def completed(self) -> bool:
         return self.traj.completed
 
+    @property
+    def lost(self) -> bool:
+        """Stopped because the motion was lost (a :class:`LossLimits` limit), not a numerical failure."""
+        return not self.traj.completed and (self.traj.failure_reason or "").startswith("lost")
+
 
 def ankle_moment(model, z: np.ndarray, wrench: np.ndarray, foot: str) -> np.ndarray:
     """Moment (n,) N·m about the ankle joint centre of a foot wrench series (n, 4) on y = 0."""

@@ -137,7 +137,7 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
     slips = stance_slip(model, tr.t, tr.z, tr.zd, result.wrench)
     return {
         "completed": bool(tr.completed),
-        "lost": (not tr.completed) and (tr.failure_reason or "").startswith("lost"),
+        "lost": bool(result.lost),
         "failure": None if tr.completed else {"time_s": tr.failure_time_s, "reason": tr.failure_reason},
         "simulated_s": simulated,
         "rmse_m": point_rmse(model, zr, tr.z),
