@@ -134,8 +134,7 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
     write_feet_toml(out / "feet.toml", cal.feet, [
         f"calibrated by gaitfd (GA along the captured motion, then CMA-ES in the loop: seed {cal.seed}, "
         f"popsize {cal.popsize}, generations {cal.generations}, evaluations {cal.evaluations})",
-        f"in-loop objective (RMSE / 1 cm + vertical GRF / 5 % BW + horizontal GRF / 5 % BW): "
-        f"{cal.start_cost:.4f} -> {cal.cost:.4f}"])
+        f"in-loop objective ({cal.summary()['objective_terms']}): {cal.start_cost:.4f} -> {cal.cost:.4f}"])
     results.feet_figure(out / "feet_boundaries.png", subject.model, cal.feet)
     h = cal.optimize.history
     plot_convergence(out / "convergence_feet_loop.png", np.c_[h["evaluations"], h["best"], h["gen_mean"]],
