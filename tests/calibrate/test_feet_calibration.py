@@ -3,6 +3,8 @@ GA recovering a known sole, resume, and the feet.toml / figure data."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -15,6 +17,11 @@ from gaitfd.inverse import run_inverse
 from gaitfd.io.trial import default_trial_path, load_trial, load_trial_spec
 from gaitfd.model.kinematics import frames
 from gaitfd.subject import prepare_subject
+
+
+def viscous(feet: Feet) -> Feet:
+    """The feet with the paper's viscous friction: what the GA's cost uses along the motion."""
+    return replace(feet, params=replace(feet.params, stiction_m=0.0))
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +43,7 @@ def reference_cost(subject, inverse, feet: Feet, target=None, weights=WEIGHTS):
         for i in np.flatnonzero(m):
             _, origin = frames(model, inverse.z[i])
             ox, oy = origin[seg]
-            w = foot_wrenches(model, feet, inverse.z[i], inverse.zd[i])[f]
+            w = foot_wrenches(model, viscous(feet), inverse.z[i], inverse.zd[i])[f]
             t = target[side][i]
             # moment about the ankle of (fx, fy) at (px, 0) plus mz
             mw = (w[2] - ox) * w[1] + oy * w[0] + w[3]
@@ -69,7 +76,7 @@ def test_objective_matches_the_contact_facade_and_the_numpy_reference(trial):
     W = obj.wrenches(v)
     for j in range(0, m.size, 37):
         i = m[j]
-        ref = foot_wrenches(subject.model, feet, inverse.z[i], inverse.zd[i])
+        ref = foot_wrenches(subject.model, viscous(feet), inverse.z[i], inverse.zd[i])
         assert np.allclose(W[j], ref, rtol=1e-10, atol=1e-9)
     cost, rms = reference_cost(subject, inverse, feet)
     assert np.allclose(obj.rmse(v), rms, rtol=1e-9)
@@ -89,7 +96,7 @@ def synthetic(subject, inverse):
     y = (b.nominal - 0.008 + 0.012 * u ** 4).ravel()
     y[N_KNOTS:] += 0.002
     truth = b.feet(y)
-    W = np.array([foot_wrenches(subject.model, truth, z, zd)
+    W = np.array([foot_wrenches(subject.model, viscous(truth), z, zd)
                   for z, zd in zip(inverse.z, inverse.zd)])
     return y, {"r": W[:, 0], "l": W[:, 1]}
 
@@ -126,7 +133,7 @@ def test_ga_recovers_a_known_sole(trial):
     # the wrench series it reports are the ones the contact model gives for the Feet it returns
     i = np.flatnonzero(inverse.in_window(subject.window))[300]
     assert np.allclose(cal.model_wrench[300],
-                       foot_wrenches(subject.model, cal.feet, inverse.z[i], inverse.zd[i]),
+                       foot_wrenches(subject.model, viscous(cal.feet), inverse.z[i], inverse.zd[i]),
                        rtol=1e-9, atol=1e-8)
 
 

@@ -46,15 +46,22 @@ def area_centroid(P):
 
 
 def reference_wrench(poly, params, ox, oy, th, vx, vy, om):
-    """[fx, fy, cx, cy, A, v_cn, v_ct] by the slow route."""
-    k_h, h, a_h, mu_f, v_s = params
+    """[fx, fy, cx, cy, A, v_cn, v_ct] by the slow route (stick-slip friction: stateless, i.e. the
+    foot anchored where it is, so f_t comes from the sliding speed alone)."""
+    k_h, h, a_h, mu_f, v_s, delta = params
     A, cx, cy = area_centroid(clip_below_ground(world_polygon(poly, ox, oy, th)))
     if A <= 0:
         return np.zeros(7)
     v = np.array([vx - om * (cy - oy), vy + om * (cx - ox)])
     vcn, vct = -v[1], v[0]
     fn = max(0.0, k_h * A ** h + a_h * A * vcn)
-    ft = -mu_f * np.arctan(vct / v_s) * fn
+    if delta > 0:
+        u = 2 / np.pi * vct / v_s
+        a = abs(u)
+        sat = u if a <= 0.8 else np.sign(u) * (0.8 + 0.2 * np.tanh((a - 0.8) / 0.2))
+        ft = -np.pi / 2 * mu_f * sat * fn
+    else:
+        ft = -mu_f * np.arctan(vct / v_s) * fn
     return np.array([ft, fn, cx, cy, A, vcn, vct])
 
 

@@ -4,13 +4,15 @@ import numpy as np
 import pytest
 
 from _contact_reference import lowered_random_state
-from gaitfd.contact.foot import default_feet, feet_arrays
+from gaitfd.contact.foot import ContactParams, default_feet, feet_arrays
 from gaitfd.contact.derivatives import _foot_wrench_grad
+from gaitfd.contact.friction import S0, TH0, _friction_reset, friction_state
 from gaitfd.contact.penetration import _penetration, _penetration_grad
 from gaitfd.contact.volumetric import (
     _foot_wrench, contact_derivatives, contact_generalized_forces, foot_wrenches,
 )
 from gaitfd.model.human import generic_human, standing_state
+from gaitfd.model.kinematics import frames
 
 MODEL = generic_human()
 FEET = default_feet(MODEL)
@@ -49,23 +51,29 @@ def test_penetration_grad(seed):
     assert checked >= 3
 
 
+@pytest.mark.parametrize("stiction_m", [0.0, 1e-3])
 @pytest.mark.parametrize("seed", range(8))
-def test_foot_wrench_grad_vs_finite_differences(seed):
+def test_foot_wrench_grad_vs_finite_differences(seed, stiction_m):
+    """Both friction laws; stick-slip from a committed bristle deflection and a step-start pose a
+    few mm / mrad away (so the step's slip Δ is not 0)."""
     rng = np.random.default_rng(seed)
-    params = FA.params
+    params = ContactParams(stiction_m=stiction_m).as_array()
+    fs = friction_state()[0]
 
     def f(p):
         out = np.empty(7)
-        _foot_wrench(FA.poly[1], params, *p, out)
+        _foot_wrench(FA.poly[1], params, fs, *p, out)
         return out[:4]
 
     checked = 0
     for _ in range(5):
         p = np.array([rng.uniform(-1, 1), rng.uniform(0.058, 0.066), rng.normal(0, 0.15),
                       *rng.normal(0, 0.1, 3)])
+        fs[S0] = rng.uniform(-0.8, 0.8) * stiction_m
+        fs[S0 + 1:TH0 + 1] = p[:3] + rng.normal(0, [0.002, 0.002, 0.003])
         out = np.empty(7)
         g = np.empty((4, 6))
-        _foot_wrench_grad(FA.poly[1], params, *p, out, g)
+        _foot_wrench_grad(FA.poly[1], params, fs, *p, out, g)
         np.testing.assert_allclose(out[:4], f(p), rtol=1e-12, atol=1e-12)
         if out[1] > 0:
             close(g, fd(f, p, 1e-8))
@@ -75,14 +83,19 @@ def test_foot_wrench_grad_vs_finite_differences(seed):
 
 @pytest.mark.parametrize("seed", range(8))
 def test_wrench_and_generalized_force_derivatives_vs_finite_differences(seed):
+    """At a stick-slip state anchored 1 ms of motion earlier, with a committed deflection."""
     z, zd = lowered_random_state(MODEL, FA, seed)
-    d = contact_derivatives(MODEL, FA, z, zd)
-    W = foot_wrenches(MODEL, FA, z, zd)
+    fs = friction_state()
+    theta, origin = frames(MODEL, z - 1e-3 * zd)
+    _friction_reset(fs, theta, origin, FA.seg)
+    fs[:, S0] = np.random.default_rng(seed).uniform(-0.5e-3, 0.5e-3, 2)
+    d = contact_derivatives(MODEL, FA, z, zd, fs)
+    W = foot_wrenches(MODEL, FA, z, zd, fs)
     assert np.any(W[:, 1] > 0)
-    close(d.dW_dz, fd(lambda q: foot_wrenches(MODEL, FA, q, zd), z, 1e-7))
-    close(d.dW_dzd, fd(lambda q: foot_wrenches(MODEL, FA, z, q), zd, 1e-6))
-    close(d.dQ_dz, fd(lambda q: contact_generalized_forces(MODEL, FA, q, zd), z, 1e-7))
-    close(d.dQ_dzd, fd(lambda q: contact_generalized_forces(MODEL, FA, z, q), zd, 1e-6))
+    close(d.dW_dz, fd(lambda q: foot_wrenches(MODEL, FA, q, zd, fs), z, 1e-7))
+    close(d.dW_dzd, fd(lambda q: foot_wrenches(MODEL, FA, z, q, fs), zd, 1e-6))
+    close(d.dQ_dz, fd(lambda q: contact_generalized_forces(MODEL, FA, q, zd, fs), z, 1e-7))
+    close(d.dQ_dzd, fd(lambda q: contact_generalized_forces(MODEL, FA, z, q, fs), zd, 1e-6))
     # feet off the ground contribute nothing; the base x only moves the CoP
     for i in range(2):
         if W[i, 1] == 0:

@@ -5,6 +5,7 @@ import pytest
 
 from _contact_reference import lowered_random_state, reference_wrench
 from gaitfd.contact.foot import ContactParams, default_feet, feet_arrays
+from gaitfd.contact.friction import friction_state
 from gaitfd.contact.volumetric import (
     _foot_wrench, contact_details, contact_generalized_forces, foot_wrenches,
 )
@@ -14,14 +15,14 @@ from gaitfd.model.kinematics import frames, point_jacobian, point_velocity
 MODEL = generic_human()
 FEET = default_feet(MODEL)
 FA = feet_arrays(MODEL, FEET)
-PARAMS = ContactParams().as_array()
+PARAMS = ContactParams(stiction_m=0.0).as_array()   # the paper's law
 # a rectangular foot 0.25 m long, its bottom at ȳ = −0.07 (foot frame)
 RECT = np.array([[-0.05, -0.07], [0.20, -0.07], [0.20, 0.0], [-0.05, 0.0]])
 
 
 def wrench(poly, oy, th=0.0, vx=0.0, vy=0.0, om=0.0, ox=0.0):
     out = np.empty(7)
-    _foot_wrench(poly, PARAMS, ox, oy, th, vx, vy, om, out)
+    _foot_wrench(poly, PARAMS, friction_state()[0], ox, oy, th, vx, vy, om, out)
     return out
 
 

@@ -28,7 +28,8 @@ def test_case2_tracks_a_short_window(short):
     joint_err = np.rad2deg(np.abs(res.traj.z[:, 3:] - ref.z[:, 3:])).max()
     assert joint_err < 2.0, joint_err
     # no residual actuators: the base rows of the equations of motion balance to Newton tolerance
-    res_b = base_residuals(subject.model, feet, res.traj.z[::25], res.traj.zd[::25], res.traj.zdd[::25], res.u[::25])
+    res_b = base_residuals(subject.model, res.traj.z[::25], res.traj.zd[::25], res.traj.zdd[::25],
+                           res.wrench[::25])
     assert np.abs(res_b).max() < 1e-3
     # the feet carry the body: mean total vertical force ≈ body weight within 25 %
     bw = subject.model.total_mass * subject.model.gravity

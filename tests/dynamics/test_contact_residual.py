@@ -37,7 +37,8 @@ def test_standing_on_both_feet_settles_to_body_weight():
     assert w[:, 1].sum() == pytest.approx(W, rel=0.01)
     np.testing.assert_allclose(w[:, 1], W / 2, rtol=0.01)
     assert np.abs(tr.zd[-1]).max() < 0.03
-    np.testing.assert_allclose(ws[5], w, rtol=1e-9, atol=1e-9)   # the residual's own report
+    np.testing.assert_allclose(ws[5], foot_wrenches(MODEL, FEET, tr.z[-1], tr.zd[-1], ws[6]),
+                               rtol=1e-9, atol=1e-9)   # the residual's own report
     assert -0.01 < tr.z[-1, 1] - z0[1] < -0.001                 # sank a few mm into the ground
     assert tr.mean_newton_iterations < 3.0
 

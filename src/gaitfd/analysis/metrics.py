@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..contact.foot import Feet
-from ..contact.volumetric import contact_generalized_forces
+from ..dynamics.grf import base_contribution
 from ..dynamics.matrix_r import bias_forces, mass_matrix
 from ..model.kinematics import model_points_trajectory, points_world
 
@@ -97,15 +97,15 @@ def stance_slip(model, t, z, zd, wrench, min_fraction: float = 0.1) -> dict:
     return out
 
 
-def base_residuals(model, feet: Feet, z, zd, zdd, u) -> np.ndarray:
-    """(n, 3) base rows of M z̈ − Q − Q_contact − B u on a simulated trajectory (N, N, N·m): zero up to
-    the Newton tolerance when the simulation needs no residual actuators."""
+def base_residuals(model, z, zd, zdd, wrench) -> np.ndarray:
+    """(n, 3) base rows of M z̈ − Q − Q_contact on a simulated trajectory (N, N, N·m), Q_contact from
+    the feet's recorded wrenches (n, 2, 4) [fx, fy, px, mz] (the joint torques have no base rows):
+    zero up to the Newton tolerance when the simulation needs no residual actuators."""
     out = np.empty((z.shape[0], 3))
     for i in range(z.shape[0]):
-        r = mass_matrix(model, z[i]) @ zdd[i] - bias_forces(model, z[i], zd[i]) \
-            - contact_generalized_forces(model, feet, z[i], zd[i])
-        r[3:] -= u[i]
-        out[i] = r[:3]
+        out[i] = (mass_matrix(model, z[i]) @ zdd[i] - bias_forces(model, z[i], zd[i]))[:3]
+    for k in range(wrench.shape[1]):
+        out -= base_contribution(z[:, :2], wrench[:, k])
     return out
 
 
@@ -129,7 +129,7 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
                       "tangential": _rms(result.wrench[:, k, 0] - w[:, 0])}
         grf[label] = per
     tau_ref = np.column_stack([np.interp(tr.t, t_id, tau_id[:, j]) for j in range(3, model.ndof)])
-    res = base_residuals(model, feet, tr.z, tr.zd, tr.zdd, result.u)
+    res = base_residuals(model, tr.z, tr.zd, tr.zdd, result.wrench)
     simulated = float(tr.t[-1] - tr.t[0])
     pooled = lambda lab, comp: float(np.sqrt(np.mean([grf[lab][f][comp] ** 2 for f in ("r", "l")])))
     in_win = (t_id >= tr.t[0] - 1e-9) & (t_id <= ref.t[-1] + 1e-9)

@@ -56,12 +56,13 @@ from __future__ import annotations
 
 import hashlib
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numba import njit
 
 from gaitfd.contact.foot import N_KNOTS, SIDES, ContactParams, Feet, FootShape, default_foot_shape
+from gaitfd.contact.friction import friction_state
 from gaitfd.contact.volumetric import _add_contact_forces
 from gaitfd.model.kinematics import _frame_velocities, _frames
 from gaitfd.model.segments import Model
@@ -149,9 +150,10 @@ def _grf_series(parent, theta, origin, omega, vorigin, seg, poly, params, W_out)
     each sample; seg, poly, params: ``FeetArrays``.
     """
     Q = np.zeros(parent.shape[0] + 2)
+    fs = friction_state()   # unused: params has no stick-slip (see FeetObjective)
     for i in range(theta.shape[0]):
         _add_contact_forces(parent, theta[i], origin[i], omega[i], vorigin[i], seg, poly, params,
-                            Q, W_out[i])
+                            fs, Q, W_out[i])
 
 
 @njit(cache=True)
@@ -162,9 +164,10 @@ def _grf_sse(parent, theta, origin, omega, vorigin, seg, poly, params, target, s
     for f in range(2):
         for c in range(3):
             sse[f, c] = 0.0
+    fs = friction_state()   # unused: params has no stick-slip (see FeetObjective)
     for i in range(theta.shape[0]):
         _add_contact_forces(parent, theta[i], origin[i], omega[i], vorigin[i], seg, poly, params,
-                            Q, W)
+                            fs, Q, W)
         for f in range(2):
             k = seg[f]
             e = W[f, 1] - target[i, f, 0]
@@ -201,7 +204,9 @@ class FeetObjective:
         self.time = np.array(time_s, float)
         self.parent = np.array(model.parent)
         self.seg = np.array([model.feet[s] for s in SIDES], dtype=np.int64)
-        self.params = params.as_array()
+        # the paper's viscous friction: a stuck bristle has no meaning along a replayed motion
+        # (whose feet slide under the model's soles); stick-slip acts in simulations only
+        self.params = replace(params, stiction_m=0.0).as_array()
         self.n_sole = params.n_sole_points
         self.weights = np.array(weights, float)
         self.bounds = bounds

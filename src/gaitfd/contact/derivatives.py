@@ -10,17 +10,20 @@ import math
 
 from numba import njit
 
+from .friction import _bristle, _off_ground, _sat
 from .penetration import _penetration_grad
 
 
 @njit(cache=True)
-def _foot_wrench_grad_core(poly, params, ox, oy, th, vx, vy, om, g):
-    """``_foot_wrench_core``'s tuple; writes its partials into g (4, 6) (see _foot_wrench_grad)."""
+def _foot_wrench_grad_core(poly, params, fs, ox, oy, th, vx, vy, om, g):
+    """``_foot_wrench_core``'s tuple; writes its partials into g (4, 6) (see _foot_wrench_grad).
+    With stick-slip friction the partials are at the friction state's committed part."""
     for r in range(4):
         for c in range(6):
             g[r, c] = 0.0
     A, Sx, Sy, A1, Sx1, Sy1, A2, Sx2, Sy2 = _penetration_grad(poly, oy, th)
     if not A > 0.0:
+        _off_ground(fs, ox, oy, th)
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     k_h = params[0]
     h = params[1]
@@ -44,16 +47,33 @@ def _foot_wrench_grad_core(poly, params, ox, oy, th, vx, vy, om, g):
     vct = vx - om * ry
     fn = k_h * A ** h + a_h * A * vcn
     ft = 0.0
+    delta = params[5]
+    # partials of v_ct: q = (ox, oy, th), w = (vx, vy, om)
+    vct_q1 = -om * (cy1 - 1.0)
+    vct_q2 = -om * cy2
+    kap = sat = dsat = mu_s = u_q0 = u_q1 = u_q2 = 0.0
+    if delta > 0.0:
+        # stick-slip: ft = −μ fn S(u), u = s/δ + κ v_ct (gaitfd.contact.friction)
+        s, ds, _, _, _, d_th, d_rx, d_ry = _bristle(fs, delta, ox, oy, th, rx, ry)
+        kap = 2.0 / (math.pi * v_s)
+        sat, dsat = _sat(s / delta + kap * vct)
+        mu_s = 0.5 * math.pi * mu_f
+        u_q0 = ds / delta
+        u_q1 = ds * (d_rx * rx1 + d_ry * (cy1 - 1.0)) / delta + kap * vct_q1
+        u_q2 = ds * (d_th + d_rx * rx2 + d_ry * cy2) / delta + kap * vct_q2
+    else:
+        _off_ground(fs, ox, oy, th)
     if fn > 0.0:
-        at = math.atan(vct / v_s)
-        mu = mu_f * at
+        if delta > 0.0:
+            mu = mu_s * sat
+            dmu = mu_s * dsat * kap          # d mu / d v_ct
+        else:
+            mu = mu_f * math.atan(vct / v_s)
+            dmu = mu_f / (v_s * (1.0 + (vct / v_s) ** 2))
         ft = -mu * fn
-        dmu = mu_f / (v_s * (1.0 + (vct / v_s) ** 2))
-        # partials of v_cn, v_ct: q = (ox, oy, th), w = (vx, vy, om)
+        # partials of v_cn
         vcn_q1 = -om * rx1
         vcn_q2 = -om * rx2
-        vct_q1 = -om * (cy1 - 1.0)
-        vct_q2 = -om * cy2
         dV = k_h * h * A ** (h - 1.0) + a_h * vcn
         fn_q1 = dV * A1 + a_h * A * vcn_q1
         fn_q2 = dV * A2 + a_h * A * vcn_q2
@@ -63,9 +83,14 @@ def _foot_wrench_grad_core(poly, params, ox, oy, th, vx, vy, om, g):
         g[1, 2] = fn_q2
         g[1, 4] = fn_vy
         g[1, 5] = fn_om
-        # ft = −mu(vct) fn
-        g[0, 1] = -(dmu * vct_q1 * fn + mu * fn_q1)
-        g[0, 2] = -(dmu * vct_q2 * fn + mu * fn_q2)
+        # ft = −mu fn, mu = mu(v_ct) (and, with stick-slip, of the bristle's s)
+        if delta > 0.0:
+            g[0, 0] = -mu_s * dsat * u_q0 * fn
+            g[0, 1] = -(mu_s * dsat * u_q1 * fn + mu * fn_q1)
+            g[0, 2] = -(mu_s * dsat * u_q2 * fn + mu * fn_q2)
+        else:
+            g[0, 1] = -(dmu * vct_q1 * fn + mu * fn_q1)
+            g[0, 2] = -(dmu * vct_q2 * fn + mu * fn_q2)
         g[0, 3] = -dmu * fn
         g[0, 4] = -mu * fn_vy
         g[0, 5] = -(dmu * (-ry) * fn + mu * fn_om)
@@ -75,21 +100,21 @@ def _foot_wrench_grad_core(poly, params, ox, oy, th, vx, vy, om, g):
 
 
 @njit(cache=True)
-def _foot_wrench_grad(poly, params, ox, oy, th, vx, vy, om, out, g):
+def _foot_wrench_grad(poly, params, fs, ox, oy, th, vx, vy, om, out, g):
     """``_foot_wrench`` (out (7,)) plus its partials g (4, 6): rows [fx, fy, cx, cy], columns
     d/d[ox, oy, th, vx, vy, om] (exact for the polygon model; 0 off the ground and where f_n is
     clamped to 0)."""
-    r = _foot_wrench_grad_core(poly, params, ox, oy, th, vx, vy, om, g)
+    r = _foot_wrench_grad_core(poly, params, fs, ox, oy, th, vx, vy, om, g)
     for k in range(7):
         out[k] = r[k]
 
 
 @njit(cache=True)
-def _contact_derivatives(parent, theta, origin, omega, vorigin, foot_seg, poly, params,
+def _contact_derivatives(parent, theta, origin, omega, vorigin, foot_seg, poly, params, fstate,
                          wrench_out, fgrad, dW_dz, dW_dzd, dQ_dz, dQ_dzd):
     """Derivatives of the contact report and generalized forces with respect to z and ż.
 
-    Inputs as ``_add_contact_forces``. Writes wrench_out (2, 4) (as there), fgrad (2, 4, 6) (per
+    Inputs as ``_add_contact_forces`` (fstate: its committed part held fixed). Writes wrench_out (2, 4) (as there), fgrad (2, 4, 6) (per
     foot ``_foot_wrench_grad``'s g: rows [fx, fy, cx, cy], cols d/d[ox, oy, th, vx, vy, om] of the
     foot frame), dW_dz and dW_dzd (2, 4, ndof): d[fx, fy, px, mz]/dz and /dż per foot (fn = fy,
     ft = fx). *Adds* into dQ_dz and dQ_dzd (ndof, ndof): dQ_contact/dz and dQ_contact/dż, so the
@@ -107,7 +132,7 @@ def _contact_derivatives(parent, theta, origin, omega, vorigin, foot_seg, poly, 
                 dW_dzd[i, r, j] = 0.0
             wrench_out[i, r] = 0.0
         fx, fy, cx, cy, A, vcn, vct = _foot_wrench_grad_core(
-            poly[i], params, ox, oy, theta[f], vorigin[f, 0], vorigin[f, 1], omega[f], g)
+            poly[i], params, fstate[i], ox, oy, theta[f], vorigin[f, 0], vorigin[f, 1], omega[f], g)
         if not fy > 0.0:
             continue
         wrench_out[i, 0] = fx

@@ -35,6 +35,8 @@ from gaitfd.io.atomic import atomic_write_text
 from gaitfd.model.segments import Model
 
 N_KNOTS = 10            # spline points per foot (the paper's choice)
+N_PARAMS = 6            # the kernels' contact parameters: ContactParams.as_array()
+OPTIONAL_PARAMS = ("stiction_m",)   # feet.toml [contact] keys that may be left out (→ default)
 SIDES = ("r", "l")      # row order of every per-foot array
 BC_TYPE = "natural"     # spline boundary condition (see the module docstring)
 
@@ -138,6 +140,8 @@ class ContactParams:
     stiffness × damping: a_h V v_cn is in N); mu_f (−) asymptotic friction coefficient (the friction
     coefficient tends to μ_f·π/2 at high sliding speed); v_s m/s friction shape velocity. Values:
     Mouzo et al. 2015, Table 1. V = area × 1 m (planar model). n_sole_points: sole samples per foot.
+    stiction_m m: the stick-slip bristle's deflection at full friction (``gaitfd.contact.friction``;
+    same sliding limit μ_f·π/2 and slope μ_f f_n / v_s); 0 gives the paper's viscous law.
     """
 
     k_h: float = 1e5
@@ -145,6 +149,7 @@ class ContactParams:
     a_h: float = 2e6
     mu_f: float = 0.34
     v_s: float = 0.034
+    stiction_m: float = 1e-3
     n_sole_points: int = 50
 
     def __post_init__(self):
@@ -152,12 +157,14 @@ class ContactParams:
             problem = _param_problem(f.name, getattr(self, f.name))
             if problem:
                 raise ValueError(f"ContactParams.{f.name}: {problem}")
-        for f in fields(self)[:5]:
-            object.__setattr__(self, f.name, float(getattr(self, f.name)))
+        for f in fields(self):
+            if f.name != "n_sole_points":
+                object.__setattr__(self, f.name, float(getattr(self, f.name)))
 
     def as_array(self) -> np.ndarray:
-        """(5,) [k_h, h, a_h, mu_f, v_s] as the kernels take them."""
-        return np.array([self.k_h, self.h, self.a_h, self.mu_f, self.v_s], dtype=np.float64)
+        """(N_PARAMS,) [k_h, h, a_h, mu_f, v_s, stiction_m] as the kernels take them."""
+        return np.array([self.k_h, self.h, self.a_h, self.mu_f, self.v_s, self.stiction_m],
+                        dtype=np.float64)
 
 
 def _param_problem(name: str, v) -> str:
@@ -172,7 +179,7 @@ def _param_problem(name: str, v) -> str:
         return f"must be finite, got {v}"
     if name in ("k_h", "h", "v_s") and not v > 0:
         return f"must be > 0, got {v}"
-    if name in ("a_h", "mu_f") and v < 0:
+    if name in ("a_h", "mu_f", "stiction_m") and v < 0:
         return f"must be >= 0, got {v}"
     return ""
 
@@ -195,7 +202,7 @@ class FeetArrays(NamedTuple):
     """What the numba kernels take (row 0 = right foot, row 1 = left foot).
 
     seg (2,) int64 foot segment indices; poly (2, npoly, 2) m the foot regions as CCW polygons in
-    the foot frames (npoly = n_sole_points + 2); params (5,) [k_h, h, a_h, mu_f, v_s].
+    the foot frames (npoly = n_sole_points + 2); params (N_PARAMS,) ``ContactParams.as_array``.
     """
 
     seg: np.ndarray
@@ -256,6 +263,7 @@ _PARAM_COMMENTS = {
     "a_h": "N*s/m^4   damping (a_h V v_cn in N; V in m^3, v_cn in m/s)",
     "mu_f": "-         asymptotic friction coefficient: f_t = -mu_f atan(v_ct/v_s) f_n",
     "v_s": "m/s       friction shape velocity",
+    "stiction_m": "m         stick-slip: bristle deflection at full friction (0: the paper's law)",
     "n_sole_points": "-         sole samples per foot (polyline clipped exactly at the ground)",
 }
 
@@ -300,11 +308,13 @@ def write_feet_toml(path: str | os.PathLike, feet: Feet,
     return atomic_write_text(path, format_feet_toml(feet, comments))
 
 
-def _keys(where: str, table: dict, name: str, required: tuple[str, ...]) -> None:
+def _keys(where: str, table: dict, name: str, required: tuple[str, ...],
+          optional: tuple[str, ...] = ()) -> None:
     for key in table:
-        if key not in required:
+        if key not in required and key not in optional:
             full = f"{name}.{key}" if name else key
-            raise UserError(where, f"{full}: unknown key", f"expected {', '.join(required)}")
+            raise UserError(where, f"{full}: unknown key",
+                            f"expected {', '.join(required + optional)}")
     for key in required:
         if key not in table:
             full = f"{name}.{key}" if name else key
@@ -336,9 +346,9 @@ def parse_feet_toml(text: str, where: str = "feet.toml") -> Feet:
         raise UserError(where, f"not valid TOML: {exc}") from None
     _keys(where, doc, "", ("contact", "feet"))
     contact = _table(where, doc["contact"], "contact")
-    names = tuple(f.name for f in fields(ContactParams))
-    _keys(where, contact, "contact", names)
-    for key in names:
+    names = tuple(f.name for f in fields(ContactParams) if f.name not in OPTIONAL_PARAMS)
+    _keys(where, contact, "contact", names, OPTIONAL_PARAMS)
+    for key in contact:
         problem = _param_problem(key, contact[key])
         if problem:
             raise UserError(where, f"contact.{key}: {problem}")

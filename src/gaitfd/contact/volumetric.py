@@ -7,8 +7,10 @@ forces are therefore continuous with continuous first derivatives in the foot po
 
 Per foot, with V = A × 1 m (m³) and the centroid c = (cx, cy):
     v = velocity of the foot's material point at c;  v_cn = −v_y (> 0 penetrating), v_ct = v_x
-    f_n = max(0, k_h V^h + a_h V v_cn),   f_t = −μ_f atan(v_ct / v_s) f_n
+    f_n = max(0, k_h V^h + a_h V v_cn),   f_t = −μ_f atan(v_ct / v_s) f_n   (the paper)
     force (fx, fy) = (f_t, f_n) applied at c.
+With ``stiction_m`` δ > 0, f_t is instead the stick-slip law of ``gaitfd.contact.friction`` (an
+elastic bristle per foot, whose state ``fstate`` every kernel takes and updates).
 Report (grf.sto layout) per foot: [fx, fy, px, mz] with px = cx (centre of pressure on the ground
 line; 0 when the foot carries no force) and mz = −cy·fx, the moment about (px, 0). Thus fn = fy,
 ft = fx.
@@ -31,7 +33,8 @@ from gaitfd.model.kinematics import _check_state, _frame_velocities, _frames
 from gaitfd.model.segments import Model
 
 from .derivatives import _contact_derivatives
-from .foot import Feet, FeetArrays, feet_arrays
+from .foot import N_PARAMS, Feet, FeetArrays, feet_arrays
+from .friction import _bristle, _friction_reset, _off_ground, _sat, friction_state
 from .penetration import _penetration
 
 N_DETAIL = 7   # _foot_wrench out: fx, fy, cx, cy, A, v_cn, v_ct
@@ -42,10 +45,12 @@ N_DETAIL = 7   # _foot_wrench out: fx, fy, cx, cy, A, v_cn, v_ct
 # --------------------------------------------------------------------------------------------
 
 @njit(cache=True)
-def _foot_wrench_core(poly, params, ox, oy, th, vx, vy, om):
-    """(fx, fy, cx, cy, A, v_cn, v_ct) for one foot (all 0 when it does not touch)."""
+def _foot_wrench_core(poly, params, fs, ox, oy, th, vx, vy, om):
+    """(fx, fy, cx, cy, A, v_cn, v_ct) for one foot (all 0 when it does not touch); fs (9,) the
+    foot's row of the friction state (its pending part is written)."""
     A, Sx, Sy = _penetration(poly, oy, th)
     if not A > 0.0:
+        _off_ground(fs, ox, oy, th)
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     rx = Sx / A
     cy = Sy / A
@@ -54,20 +59,27 @@ def _foot_wrench_core(poly, params, ox, oy, th, vx, vy, om):
     fn = params[0] * A ** params[1] + params[2] * A * vcn
     if fn < 0.0:
         fn = 0.0
-    ft = -params[3] * math.atan(vct / params[4]) * fn
+    delta = params[5]
+    if delta > 0.0:
+        s = _bristle(fs, delta, ox, oy, th, rx, cy - oy)[0]
+        sat = _sat(s / delta + 2.0 / math.pi * vct / params[4])[0]
+        ft = -0.5 * math.pi * params[3] * sat * fn
+    else:
+        _off_ground(fs, ox, oy, th)
+        ft = -params[3] * math.atan(vct / params[4]) * fn
     return ft, fn, ox + rx, cy, A, vcn, vct
 
 
 @njit(cache=True)
-def _foot_wrench(poly, params, ox, oy, th, vx, vy, om, out):
+def _foot_wrench(poly, params, fs, ox, oy, th, vx, vy, om, out):
     """One foot's contact from its pose and velocity.
 
-    poly (npoly, 2) m the foot polygon (``FeetArrays.poly[i]``); params (5,) [k_h, h, a_h, mu_f,
-    v_s]; (ox, oy) m the ankle (foot-frame origin), th rad the foot's absolute angle, (vx, vy) m/s
-    and om rad/s their rates. Writes out (7,) = [fx N, fy N, cx m, cy m, A m², v_cn m/s, v_ct m/s]
-    (all 0 when the foot is off the ground).
+    poly (npoly, 2) m the foot polygon (``FeetArrays.poly[i]``); params (6,) [k_h, h, a_h, mu_f,
+    v_s, stiction_m]; fs (9,) the foot's friction state row; (ox, oy) m the ankle (foot-frame
+    origin), th rad the foot's absolute angle, (vx, vy) m/s and om rad/s their rates. Writes
+    out (7,) = [fx N, fy N, cx m, cy m, A m², v_cn m/s, v_ct m/s] (all 0 off the ground).
     """
-    r = _foot_wrench_core(poly, params, ox, oy, th, vx, vy, om)
+    r = _foot_wrench_core(poly, params, fs, ox, oy, th, vx, vy, om)
     for k in range(7):
         out[k] = r[k]
 
@@ -77,20 +89,21 @@ def _foot_wrench(poly, params, ox, oy, th, vx, vy, om, out):
 # --------------------------------------------------------------------------------------------
 
 @njit(cache=True)
-def _add_contact_forces(parent, theta, origin, omega, vorigin, foot_seg, poly, params, Q,
-                        wrench_out):
+def _add_contact_forces(parent, theta, origin, omega, vorigin, foot_seg, poly, params, fstate,
+                        Q, wrench_out):
     """Add both feet's contact generalized forces Jᵀf into Q (ndof,) and write the report.
 
     parent (nseg,) int64; theta (nseg,), origin (nseg, 2), omega (nseg,), vorigin (nseg, 2): from
     ``_frames`` / ``_frame_velocities`` at (z, ż); foot_seg (2,) int64, poly (2, npoly, 2),
-    params (5,): ``FeetArrays``. Q is *added to*. wrench_out (2, 4) is overwritten with per foot
+    params (6,): ``FeetArrays``; fstate (2, 9) ``friction_state`` (advanced by the caller with
+    ``_friction_advance``; its pending part is written). Q is *added to*. wrench_out (2, 4) is overwritten with per foot
     [fx N, fy N, px m, mz N·m] (row 0 right, row 1 left). J is the Jacobian of the foot's material
     point at the penetration centroid.
     """
     for i in range(foot_seg.shape[0]):
         f = foot_seg[i]
         fx, fy, cx, cy, A, vcn, vct = _foot_wrench_core(
-            poly[i], params, origin[f, 0], origin[f, 1], theta[f], vorigin[f, 0],
+            poly[i], params, fstate[i], origin[f, 0], origin[f, 1], theta[f], vorigin[f, 0],
             vorigin[f, 1], omega[f])
         if fy > 0.0:
             Q[0] += fx
@@ -131,8 +144,8 @@ def _arrays(model: Model, feet) -> FeetArrays:
     if isinstance(feet, FeetArrays):
         if feet.poly.ndim != 3 or feet.poly.shape[0] != 2 or feet.poly.shape[2] != 2:
             raise ValueError(f"feet.poly: shape {feet.poly.shape}, expected (2, npoly, 2)")
-        if feet.params.shape != (5,):
-            raise ValueError(f"feet.params: shape {feet.params.shape}, expected (5,)")
+        if feet.params.shape != (N_PARAMS,):
+            raise ValueError(f"feet.params: shape {feet.params.shape}, expected ({N_PARAMS},)")
         if feet.seg.shape != (2,) or np.any(feet.seg < 0) or np.any(feet.seg >= model.nseg):
             raise ValueError(f"feet.seg: {feet.seg} is not two segment indices of the model")
         return feet
@@ -153,44 +166,59 @@ def _kin(model: Model, z, zd):
     return theta, origin, omega, vorigin
 
 
-def contact_details(model: Model, feet: Feet | FeetArrays, z, zd) -> np.ndarray:
+def _fresh_state(fa: FeetArrays, theta, origin, fstate):
+    """``fstate`` (a ``friction_state`` the caller advanced to this instant) if given, else a
+    stateless one: each foot anchored at its current pose (f_t from the sliding speed alone). The
+    façade functions below take it as their optional ``fstate``."""
+    if fstate is not None:
+        return fstate
+    fs = friction_state()
+    _friction_reset(fs, theta, origin, fa.seg)
+    return fs
+
+
+def contact_details(model: Model, feet: Feet | FeetArrays, z, zd, fstate=None) -> np.ndarray:
     """(2, 7) per foot [fx N, fy N, cx m, cy m, A m², v_cn m/s, v_ct m/s] (0 off the ground)."""
     fa = _arrays(model, feet)
     theta, origin, omega, vorigin = _kin(model, z, zd)
+    fs = _fresh_state(fa, theta, origin, fstate)
     out = np.zeros((2, N_DETAIL))
     for i in range(2):
         f = int(fa.seg[i])
-        _foot_wrench(fa.poly[i], fa.params, origin[f, 0], origin[f, 1], theta[f],
+        _foot_wrench(fa.poly[i], fa.params, fs[i], origin[f, 0], origin[f, 1], theta[f],
                      vorigin[f, 0], vorigin[f, 1], omega[f], out[i])
     return out
 
 
-def foot_wrenches(model: Model, feet: Feet | FeetArrays, z, zd) -> np.ndarray:
+def _forces(model: Model, feet, z, zd, fstate):
+    fa = _arrays(model, feet)
+    theta, origin, omega, vorigin = _kin(model, z, zd)
+    fs = _fresh_state(fa, theta, origin, fstate)
+    Q = np.zeros(model.ndof)
+    W = np.empty((2, 4))
+    _add_contact_forces(model.parent, theta, origin, omega, vorigin, fa.seg, fa.poly, fa.params,
+                        fs, Q, W)
+    return W, Q
+
+
+def foot_wrenches(model: Model, feet: Feet | FeetArrays, z, zd, fstate=None) -> np.ndarray:
     """(2, 4) per foot [fx N, fy N, px m, mz N·m about (px, 0)] (the grf.sto layout)."""
-    fa = _arrays(model, feet)
-    theta, origin, omega, vorigin = _kin(model, z, zd)
-    Q = np.zeros(model.ndof)
-    W = np.empty((2, 4))
-    _add_contact_forces(model.parent, theta, origin, omega, vorigin, fa.seg, fa.poly, fa.params,
-                        Q, W)
-    return W
+    return _forces(model, feet, z, zd, fstate)[0]
 
 
-def contact_generalized_forces(model: Model, feet: Feet | FeetArrays, z, zd) -> np.ndarray:
+def contact_generalized_forces(model: Model, feet: Feet | FeetArrays, z, zd,
+                               fstate=None) -> np.ndarray:
     """(ndof,) generalized forces of both feet's contact forces, Σ Jᵀf (N and N·m)."""
-    fa = _arrays(model, feet)
-    theta, origin, omega, vorigin = _kin(model, z, zd)
-    Q = np.zeros(model.ndof)
-    W = np.empty((2, 4))
-    _add_contact_forces(model.parent, theta, origin, omega, vorigin, fa.seg, fa.poly, fa.params,
-                        Q, W)
-    return Q
+    return _forces(model, feet, z, zd, fstate)[1]
 
 
-def contact_derivatives(model: Model, feet: Feet | FeetArrays, z, zd) -> ContactDerivatives:
-    """Exact derivatives of ``foot_wrenches`` and ``contact_generalized_forces`` w.r.t. z and ż."""
+def contact_derivatives(model: Model, feet: Feet | FeetArrays, z, zd,
+                        fstate=None) -> ContactDerivatives:
+    """Exact derivatives of ``foot_wrenches`` and ``contact_generalized_forces`` w.r.t. z and ż
+    (at a given friction state: its committed part is held fixed)."""
     fa = _arrays(model, feet)
     theta, origin, omega, vorigin = _kin(model, z, zd)
+    fs = _fresh_state(fa, theta, origin, fstate)
     n = model.ndof
     W = np.empty((2, 4))
     G = np.empty((2, 4, 6))
@@ -199,5 +227,5 @@ def contact_derivatives(model: Model, feet: Feet | FeetArrays, z, zd) -> Contact
     dQ_dz = np.zeros((n, n))
     dQ_dzd = np.zeros((n, n))
     _contact_derivatives(model.parent, theta, origin, omega, vorigin, fa.seg, fa.poly, fa.params,
-                         W, G, dW_dz, dW_dzd, dQ_dz, dQ_dzd)
+                         fs, W, G, dW_dz, dW_dzd, dQ_dz, dQ_dzd)
     return ContactDerivatives(dW_dz, dW_dzd, dQ_dz, dQ_dzd)

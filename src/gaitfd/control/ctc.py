@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..contact.friction import _friction_advance, friction_state
 from ..contact.volumetric import _add_contact_forces, _contact_derivatives
 from ..dynamics.integrate import _lu_factor, _lu_solve
 from ..dynamics.matrix_r import _mass_bias, dynamics_workspace
@@ -67,14 +68,16 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
     (parent, joint, mass, com, inertia, g, foot_seg, poly, cpar, sel, w, cp, cv, kp,
      t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max, grf_ramp, trunk_max, base_max) = params
     (status, M, Q, u, dws, wrench, K, piv, rhs, sol, zr, zdr, zddr, y2r, y2dr, fgrad, dWdz,
-     dWdzd, dQdz, dQdzd, Ja, y2, dy2z, dy2zd, c2) = ws
+     dWdzd, dQdz, dQdzd, Ja, y2, dy2z, dy2zd, c2, fstate) = ws
     nd = z.shape[0]
     nb = 3
     nk = nd + nb
     ny1 = sel.shape[0]
     _mass_bias(parent, joint, mass, com, inertia, z, zd, g, dws, M, Q)
     theta, origin, omega, vorigin = dws[0], dws[1], dws[2], dws[3]
-    _add_contact_forces(parent, theta, origin, omega, vorigin, foot_seg, poly, cpar, Q, wrench)
+    _friction_advance(fstate, t, theta, origin, foot_seg)
+    _add_contact_forces(parent, theta, origin, omega, vorigin, foot_seg, poly, cpar, fstate, Q,
+                        wrench)
     _interp_row(t0, h, zref, t, zr)
     _interp_row(t0, h, zdref, t, zdr)
     _interp_row(t0, h, zddref, t, zddr)
@@ -94,7 +97,7 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
             for j in range(nd):
                 dQdz[i, j] = 0.0
                 dQdzd[i, j] = 0.0
-        _contact_derivatives(parent, theta, origin, omega, vorigin, foot_seg, poly, cpar,
+        _contact_derivatives(parent, theta, origin, omega, vorigin, foot_seg, poly, cpar, fstate,
                              wrench, fgrad, dWdz, dWdzd, dQdz, dQdzd)
         for f in range(foot_seg.shape[0]):
             s = foot_seg[f]
@@ -186,14 +189,15 @@ WS_U, WS_WRENCH, WS_Y2, WS_DY2Z, WS_DY2ZD = 3, 5, 21, 22, 23  # ws entries calle
 
 def ctc_workspace(model, ny1: int = 14, n2: int = 0) -> tuple:
     """Scratch for :func:`ctc_residual`: ws[0] status, ws[1] M, ws[2] Q, ws[WS_U] u (11,),
-    ws[WS_WRENCH] (2, 4) [fx, fy, px, mz] and ws[WS_Y2] (6,) at the last call."""
+    ws[WS_WRENCH] (2, 4) [fx, fy, px, mz] and ws[WS_Y2] (6,) at the last call; the last entry is
+    the feet's friction state (``gaitfd.contact.friction``), which carries over between steps."""
     nd = model.ndof
     nk = nd + 3
     z = np.zeros
     return (z(4), z((nd, nd)), z(nd), z(nd - 3), dynamics_workspace(model), z((2, 4)),
             z((nk, nk)), z(nk, np.int64), z(nk), z(nk), z(nd), z(nd), z(nd), z(N_GRF), z(N_GRF),
             z((2, 4, 6)), z((2, 4, nd)), z((2, 4, nd)), z((nd, nd)), z((nd, nd)), z((2, nd)),
-            z(N_GRF), z((N_GRF, nd)), z((N_GRF, nd)), z(N_GRF))
+            z(N_GRF), z((N_GRF, nd)), z((N_GRF, nd)), z(N_GRF), friction_state())
 
 
 @njit(cache=True)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..contact.friction import _friction_advance, friction_state
 from ..contact.volumetric import _add_contact_forces, _arrays
 from ..model.kinematics import _check_state
 from ..model.segments import Model
@@ -116,8 +117,9 @@ def pd_params(model: Model, kp=0.0, kd=0.0, z_ref=None, ff_t=None, ff=None,
 # ----------------------------------------------------------------------------- with foot contact
 
 def contact_workspace(model: Model) -> tuple:
-    """ws for :func:`contact_pd_residual`: residual_workspace + wrench (2, 4) [fx, fy, px, mz]."""
-    return (*residual_workspace(model), np.zeros((2, 4)))
+    """ws for :func:`contact_pd_residual`: residual_workspace + wrench (2, 4) [fx, fy, px, mz] +
+    the feet's friction state (``gaitfd.contact.friction``)."""
+    return (*residual_workspace(model), np.zeros((2, 4)), friction_state())
 
 
 @njit(cache=True)
@@ -130,9 +132,11 @@ def contact_pd_residual(t, z, zd, zdd, params, ws, r):
     """
     (parent, joint, mass, com, inertia, g, kp, kd, zref, ff_t, ff, u_max,
      foot_seg, poly, cpar, f_max) = params
-    status, M, Q, u, dws, wrench = ws
+    status, M, Q, u, dws, wrench, fstate = ws
     _mass_bias(parent, joint, mass, com, inertia, z, zd, g, dws, M, Q)
-    _add_contact_forces(parent, dws[0], dws[1], dws[2], dws[3], foot_seg, poly, cpar, Q, wrench)
+    _friction_advance(fstate, t, dws[0], dws[1], foot_seg)
+    _add_contact_forces(parent, dws[0], dws[1], dws[2], dws[3], foot_seg, poly, cpar, fstate, Q,
+                        wrench)
     _table_force(ff_t, ff, t, Q)
     umax = _pd_actuation(kp, kd, zref, z, zd, u)
     for j in range(u.shape[0]):
