@@ -1,6 +1,7 @@
 """`make windows`: do the case-2 weights generalise, and does case 2 stay upright untuned?
 
     python benchmarks/windows.py [--out out/windows] [--skip-tuning] [--skip-corpus] [--corpus-run]
+                                 [--shared DIR]
 
 Everything goes through the real CLI (`gaitfd run`, `gaitfd simulate --cases 2`), one process at a
 time. On the shipped trial, case 2 is scored on four windows (right cycle, 0.618–2.450 s, left
@@ -136,15 +137,16 @@ def _done(r: dict) -> str:
 
 def _table(rows: list[dict]) -> str:
     head = ("| trial | tuned on | scored on | feet | weights | case 2 | RMSE (cm) | "
-            "vertical GRF RMSE r / l (% BW) |")
-    lines = [head, "|" + "|".join(["---"] * 8) + "|"]
+            "vertical GRF RMSE r / l (% BW) | peak vertical force r / l (× measured) |")
+    lines = [head, "|" + "|".join(["---"] * 9) + "|"]
     for r in rows:
-        v = r.get("vgrf_percent_bw") or {}
+        v, pk = r.get("vgrf_percent_bw") or {}, r.get("peak_ratio") or {}
         win = r.get("window_s")
         scored = r["scored"] + (f" ({win[0]:.3f}–{win[1]:.3f})" if win and "auto" in r["scored"] else "")
         lines.append("| " + " | ".join([
             r["trial"], r["tuned_on"], scored, r["feet"], r["weights"], _done(r), _fmt(r.get("rmse_m"), 100),
-            f"{_fmt(v.get('r'), 1, 1)} / {_fmt(v.get('l'), 1, 1)}" if v else "—"]) + " |")
+            f"{_fmt(v.get('r'), 1, 1)} / {_fmt(v.get('l'), 1, 1)}" if v else "—",
+            f"{_fmt(pk.get('r'))} / {_fmt(pk.get('l'))}" if pk else "—"]) + " |")
     return "\n".join(lines)
 
 
@@ -189,14 +191,17 @@ def _shipped(out_root: Path, tuning: bool) -> list[dict]:
     return rows
 
 
-def _corpus(out_root: Path, run: bool) -> list[dict]:
-    logs = out_root / "logs"
+def _corpus(out_root: Path, run: bool, shared: Path) -> list[dict]:
+    logs, trials = out_root / "logs", out_root / "trials"
     logs.mkdir(parents=True, exist_ok=True)
+    trials.mkdir(exist_ok=True)
     uniform = _uniform_weights(out_root / "uniform_weights.toml")
     rows = []
-    for name, trial in _trials():
-        if trial is None:
+    for name, src in _trials():
+        if src is None:
             continue
+        trial = trials / src.name  # the corpus file with its ../shared paths made absolute
+        trial.write_text(src.read_text().replace('"../../../shared/', f'"{shared.resolve()}/'))
         if not _data_present(trial):
             rows.append({"trial": name, "tuned_on": "—", "scored": "auto", "feet": "—", "weights": "—",
                          "missing": True})
@@ -226,12 +231,14 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-tuning", action="store_true", help="no `gaitfd run` on the shipped trial")
     ap.add_argument("--skip-corpus", action="store_true", help="the shipped trial only")
     ap.add_argument("--corpus-run", action="store_true", help="also `gaitfd run` each corpus trial")
+    ap.add_argument("--shared", default=str(REPO.parent / "shared"),
+                    help="the folder the corpus files' ../shared paths mean (default: ../shared beside the repo)")
     args = ap.parse_args(argv)
     out_root = Path(args.out).resolve()
     out_root.mkdir(parents=True, exist_ok=True)
     rows = _shipped(out_root, not args.skip_tuning)
     if not args.skip_corpus:
-        rows += _corpus(out_root, args.corpus_run)
+        rows += _corpus(out_root, args.corpus_run, Path(args.shared))
     table = _table(rows)
     (out_root / "windows.md").write_text(table + "\n")
     (out_root / "windows.json").write_text(json.dumps(rows, indent=1, default=str))
