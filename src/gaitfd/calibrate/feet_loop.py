@@ -9,10 +9,12 @@ windows) and scored, dimensionless, per window:
 
     cost = RMSE / 1 cm + vertical GRF RMSE / (5 % BW) + horizontal GRF RMSE / (5 % BW)
            + mean |contact timing error| / 20 ms + 0.5 × (missed + extra contact events)
+           + mean stance slip / 5 mm
 
 (GRF RMSE against the plates' forces, both feet pooled; contact timing of the simulated feet
 against the plates, ``gaitfd.analysis.contact_timing``: a foot that lands early or scuffs the
-ground in swing costs); a run that loses the motion scores
+ground in swing costs; stance slip: ``gaitfd.analysis.metrics.stance_slip`` per stance, so a low μ
+that lets the feet slide to shed horizontal force costs too); a run that loses the motion scores
 FAIL_BASE + FAIL_SLOPE × the fraction of the window left. Design variables (CMA-ES, pycma): the 20
 ordinate offsets from the start soles (mm, within [−LOWER_MM, +UPPER_MM]), log k_h/k_h0 and
 log a_h/a_h0 (within ±ln 3), μ (within MU_RANGE). Deterministic: same seed, same feet.
@@ -27,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.contact_timing import TOLERANCE_S, contact_timing
-from ..analysis.metrics import point_rmse
+from ..analysis.metrics import point_rmse, stance_slip
 from ..contact.foot import N_KNOTS, Feet, FootShape
 from ..simulate import Reference, simulate_case
 from .cmaes import CMAConfig, CMAES
@@ -40,6 +42,7 @@ MU_RANGE = (0.2, 0.9)
 SIGMA0 = 0.3                 # in the scaled space (1 = 10 mm, or a factor e, or Δμ = 1)
 GENERATIONS, POPSIZE = 30, 12
 SCALES = (0.01, 0.05, 0.05)  # m, body weights, body weights
+SLIP_SCALE = 0.005           # m of stance slip per stance (issue 11's target) that costs 1
 FAIL_BASE, FAIL_SLOPE = 20.0, 40.0
 EVENT_COST = 0.5             # per contact event missed or added (a foot that scuffs in swing: 2)
 N_X = 2 * N_KNOTS + 3
@@ -84,11 +87,14 @@ class LoopFeetObjective:
         ct = contact_timing(res.traj.t, res.wrench[:, :, 1], meas[:n, :, 1], self.bw)
         errs = [abs(e) for f in ("r", "l") for e in ct[f]["heel_strike_error_s"] + ct[f]["toe_off_error_s"]
                 if e is not None]
+        slips = [v for per in stance_slip(self.model, res.traj.t, res.traj.z, res.traj.zd, res.wrench).values()
+                 for v in per]
         return {"rmse_m": point_rmse(self.model, ref.z, res.traj.z), "vertical_pct_bw": 100 * rms(err[:, :, 1]) / self.bw,
                 "horizontal_pct_bw": 100 * rms(err[:, :, 0]) / self.bw, "completed": bool(res.completed),
                 "left": float((ref.t[-1] - res.traj.t[-1]) / (ref.t[-1] - ref.t[0])),
                 "timing_mean_abs_s": float(np.mean(errs)) if errs else 0.0,
-                "timing_bad_events": int(sum(ct[f]["missed_events"] + ct[f]["extra_events"] for f in ("r", "l")))}
+                "timing_bad_events": int(sum(ct[f]["missed_events"] + ct[f]["extra_events"] for f in ("r", "l"))),
+                "stance_slip_m": float(np.mean(slips)) if slips else 0.0}
 
     def score(self, x, i: int) -> float:
         m = self.metrics(x, i)
@@ -96,7 +102,8 @@ class LoopFeetObjective:
             return FAIL_BASE + FAIL_SLOPE * m["left"]
         s_rmse, s_v, s_h = SCALES
         return (m["rmse_m"] / s_rmse + m["vertical_pct_bw"] / (100 * s_v) + m["horizontal_pct_bw"] / (100 * s_h)
-                + m["timing_mean_abs_s"] / TOLERANCE_S + EVENT_COST * m["timing_bad_events"])
+                + m["timing_mean_abs_s"] / TOLERANCE_S + EVENT_COST * m["timing_bad_events"]
+                + m["stance_slip_m"] / SLIP_SCALE)
 
     def __call__(self, x) -> float:
         return float(np.mean([self.score(x, i) for i in range(len(self.refs))]))
@@ -127,7 +134,7 @@ class LoopFeetCalibration:
     def summary(self) -> dict:
         p = self.feet.params
         return {"method": "loop", "objective": self.cost, "start_objective": self.start_cost,
-                "objective_terms": "RMSE / 1 cm + vertical GRF RMSE / 5 % BW + horizontal GRF RMSE / 5 % BW + mean |contact timing error| / 20 ms + 0.5 per missed or extra contact event, per window",
+                "objective_terms": "RMSE / 1 cm + vertical GRF RMSE / 5 % BW + horizontal GRF RMSE / 5 % BW + mean |contact timing error| / 20 ms + 0.5 per missed or extra contact event + mean stance slip / 5 mm, per window",
                 "start": self.start_metrics, "calibrated": self.metrics,
                 "contact_params": {"k_h": p.k_h, "h": p.h, "a_h": p.a_h, "mu_f": p.mu_f, "v_s": p.v_s},
                 "seed": self.seed, "popsize": self.popsize, "generations": self.generations,
