@@ -57,6 +57,8 @@ def _row(name: str, out: Path, code: int, wall: float) -> dict:
     for k, c in sorted(s.get("cases", {}).items()):
         row["cases"][k] = {"completed": c.get("completed"), "lost": c.get("lost"), "rmse_m": c.get("rmse_m"),
                            "vgrf_percent_bw": c.get("vertical_force_rmse_percent_bw"),
+                           "hgrf_percent_bw": c.get("grf_percent_bw", {}).get("measured", {})
+                           .get("horizontal", {}).get("both"),
                            "peak_ratio": c.get("peak_vertical_force_ratio"), "slip_m": c.get("stance_slip_m"),
                            "failure": c.get("failure")}
     return row
@@ -64,9 +66,9 @@ def _row(name: str, out: Path, code: int, wall: float) -> dict:
 
 def _table(rows: list[dict]) -> str:
     head = ("| trial | exit | window (s) | plates → feet | ID residual % BW | contact timing (ms) | case | "
-            "completed | RMSE (cm) | vertical GRF RMSE r / l (% BW) | peak force ratio r / l | "
-            "stance slip r / l (mm) | wall (s) |")
-    lines = [head, "|" + "|".join(["---"] * 13) + "|"]
+            "completed | RMSE (cm) | vertical GRF RMSE r / l (% BW) | horizontal GRF RMSE (% BW) | "
+            "peak force ratio r / l | stance slip r / l (mm) | wall (s) |")
+    lines = [head, "|" + "|".join(["---"] * 14) + "|"]
     for r in rows:
         cases = r.get("cases") or {"—": {}}
         for i, (k, c) in enumerate(cases.items()):
@@ -82,6 +84,7 @@ def _table(rows: list[dict]) -> str:
                 _fmt(r.get("id_residual_percent_bw"), 1, 1) if first else "",
                 _fmt(r.get("timing_ms"), 1, 0) if first else "", k, done, _fmt(c.get("rmse_m"), 100),
                 f"{_fmt(v.get('r'), 1, 1)} / {_fmt(v.get('l'), 1, 1)}" if v else "—",
+                _fmt(c.get("hgrf_percent_bw"), 1, 1),
                 f"{_fmt(pk.get('r'), 1)} / {_fmt(pk.get('l'), 1)}" if pk else "—",
                 f"{_fmt(sl.get('r'), 1000, 0)} / {_fmt(sl.get('l'), 1000, 0)}" if sl else "—",
                 f"{r['wall_s']:.0f}" if first else ""]) + " |")
