@@ -97,3 +97,18 @@ def test_state_commits_when_time_moves_on_and_resets_when_it_goes_back():
     assert np.all(fs[:, S0] == 0.7e-3)
     _friction_advance(fs, 0.1, theta, origin, seg)       # a new run: reset
     assert np.all(fs[:, S0] == 0.0)
+
+
+def test_the_integrated_state_is_the_accepted_steps_state():
+    """The integrator's last evaluation of each step is at its accepted solution, so the friction
+    state it leaves equals a replay of the accepted trajectory, one evaluation per sample."""
+    tr, ws, feet = pushed_stance(1e-3, 0.1, t1=0.3)
+    p = contact_pd_params(MODEL, feet, kp=3000.0, kd=100.0, z_ref=tr.z[0], ff_t=[0.0, 0.3],
+                          ff=np.tile(np.r_[0.1 * W, np.zeros(MODEL.ndof - 1)], (2, 1)))
+    ws2 = contact_workspace(MODEL)
+    r = np.zeros(MODEL.ndof)
+    for i in range(tr.t.size):
+        contact_pd_residual(tr.t[i], tr.z[i], tr.zd[i], tr.zdd[i], p, ws2, r)
+        assert np.abs(r).max() < 1e-3 * W          # each accepted step solves the dynamics
+    assert np.any(np.abs(ws[6][:, S0]) > 1e-5)     # the bristles are loaded
+    np.testing.assert_allclose(ws2[6], ws[6], rtol=0, atol=1e-12)
