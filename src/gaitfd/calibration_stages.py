@@ -49,13 +49,16 @@ def calibrate_feet_stage(args, rep, out: Path, subject, inv, summary: dict):
     """GA over the sole ordinates; writes feet.toml, feet_boundaries.png, convergence_feet.png."""
     from .analysis.figures import plot_convergence
     from .calibrate.feet import GENERATIONS, POPSIZE, calibrate_feet, write_feet_result
+    from .contact.foot import FRICTION_LAWS, ContactParams
 
     _progress_logging(rep)
     gens = args.generations or GENERATIONS
     pop = args.popsize or POPSIZE
-    rep.info(f"calibrating feet: GA (pymoo), {gens} generations × {pop}, seed {args.seed}")
+    rep.info(f"calibrating feet: GA (pymoo), {gens} generations × {pop}, seed {args.seed}, "
+             f"{args.friction} friction")
     results.make_out_dir(out)
     cal = calibrate_feet(subject, inv, generations=gens, popsize=pop, seed=args.seed,
+                         params=ContactParams(stiction_m=FRICTION_LAWS[args.friction]),
                          workers=args.workers, scheduler=args.scheduler,
                          checkpoint=out / FEET_CHECKPOINT, resume=args.resume, progress=rep.tty and not rep.quiet)
     write_feet_result(out, cal)

@@ -129,6 +129,9 @@ def _feet_method(p):
     p.add_argument("--method", dest="feet_method", choices=("loop", "paper"), default="loop",
                    help="feet: 'paper' the paper's GA along the captured motion only; 'loop' (default) "
                         "then CMA-ES on simulated case-2 runs against the plates (soles, k_h, a_h, mu)")
+    p.add_argument("--friction", choices=("viscous", "stick-slip"), default="viscous",
+                   help="the feet's friction law: 'viscous' (default) the paper's; 'stick-slip' an elastic "
+                        "bristle that holds a stance foot without creep (stiction_m 1 mm, see README)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -81,9 +81,14 @@ def test_foot_wrench_grad_vs_finite_differences(seed, stiction_m):
     assert checked >= 3
 
 
+FA_SS = feet_arrays(MODEL, default_feet(MODEL, ContactParams(stiction_m=1e-3)))
+
+
+@pytest.mark.parametrize("fa", [FA, FA_SS], ids=["viscous", "stick-slip"])
 @pytest.mark.parametrize("seed", range(8))
-def test_wrench_and_generalized_force_derivatives_vs_finite_differences(seed):
-    """At a stick-slip state anchored 1 ms of motion earlier, with a committed deflection."""
+def test_wrench_and_generalized_force_derivatives_vs_finite_differences(seed, fa):
+    """Stick-slip: at a state anchored 1 ms of motion earlier, with a committed deflection."""
+    FA = fa
     z, zd = lowered_random_state(MODEL, FA, seed)
     fs = friction_state()
     theta, origin = frames(MODEL, z - 1e-3 * zd)

@@ -70,14 +70,20 @@ def test_centroid_velocity_includes_rotation():
     assert w[6] == pytest.approx(-2.0 * (cy - 0.068))    # v_ct = −ω (cy − oy)
 
 
+@pytest.mark.parametrize("stiction_m", [0.0, 1e-3])
 @pytest.mark.parametrize("seed", range(5))
-def test_kernel_matches_slow_reference(seed):
+def test_kernel_matches_slow_reference(seed, stiction_m):
+    """Stick-slip, stateless (the foot anchored where it is): f_t from the sliding speed alone."""
     rng = np.random.default_rng(seed)
+    params = ContactParams(stiction_m=stiction_m).as_array()
     for _ in range(10):
         args = (rng.uniform(-1, 1), rng.uniform(0.055, 0.07), rng.normal(0, 0.15),
                 *rng.normal(0, 0.3, 3))
-        got = wrench(FA.poly[0], args[1], args[2], *args[3:], ox=args[0])
-        ref = reference_wrench(FA.poly[0], PARAMS, *args)
+        got = np.empty(7)
+        fs = friction_state()[0]
+        fs[1:4] = args[:3]                   # anchored at the current pose: Δ = 0
+        _foot_wrench(FA.poly[0], params, fs, *args, got)
+        ref = reference_wrench(FA.poly[0], params, *args)
         np.testing.assert_allclose(got, ref, rtol=1e-10, atol=1e-12)
 
 

@@ -63,7 +63,7 @@ def test_feet_arrays_layout():
     fa = feet_arrays(MODEL, feet)
     assert fa.seg.tolist() == [MODEL.feet["r"], MODEL.feet["l"]] and fa.seg.dtype == np.int64
     assert fa.poly.shape == (2, 43, 2) and fa.poly.flags.c_contiguous
-    np.testing.assert_array_equal(fa.params, [1e5, 0.79, 2e6, 0.34, 0.034, 1e-3])
+    np.testing.assert_array_equal(fa.params, [1e5, 0.79, 2e6, 0.34, 0.034, 0.0])
     for P in fa.poly:                                  # counter-clockwise, closed at ankle level
         x, y = P[:, 0], P[:, 1]
         assert 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) > 0

@@ -62,7 +62,7 @@ def test_a_split_stance_holds_with_stiction_and_creeps_without(push_bw):
 
 def test_friction_never_exceeds_the_cone_and_slides_at_mu_fn():
     rng = np.random.default_rng(3)
-    params = ContactParams().as_array()
+    params = ContactParams(stiction_m=1e-3).as_array()
     mu = np.pi / 2 * params[3]
     fs = friction_state()[0]
     out = np.empty(7)

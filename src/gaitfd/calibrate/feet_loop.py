@@ -9,12 +9,14 @@ windows) and scored, dimensionless, per window:
 
     cost = RMSE / 1 cm + vertical GRF RMSE / (5 % BW) + horizontal GRF RMSE / (5 % BW)
            + mean |contact timing error| / 20 ms + 0.5 × (missed + extra contact events)
-           + mean stance slip / 5 mm
+           + mean stance slip / 5 mm   (stick-slip friction only)
 
 (GRF RMSE against the plates' forces, both feet pooled; contact timing of the simulated feet
 against the plates, ``gaitfd.analysis.contact_timing``: a foot that lands early or scuffs the
-ground in swing costs; stance slip: ``gaitfd.analysis.metrics.stance_slip`` per stance, so a low μ
-that lets the feet slide to shed horizontal force costs too); a run that loses the motion scores
+ground in swing costs; stance slip: ``gaitfd.analysis.metrics.stance_slip`` per stance, charged
+only when the law can hold a foot — with stick-slip friction a low μ that lets the feet slide to
+shed horizontal force then costs; the paper's viscous law must slide to carry any horizontal force,
+and charging it lost a corpus trial); a run that loses the motion scores
 FAIL_BASE + FAIL_SLOPE × the fraction of the window left. Design variables (CMA-ES, pycma): the 20
 ordinate offsets from the start soles (mm, within [−LOWER_MM, +UPPER_MM]), log k_h/k_h0 and
 log a_h/a_h0 (within ±ln 3), μ (within MU_RANGE). Deterministic: same seed, same feet.
@@ -76,6 +78,7 @@ class LoopFeetObjective:
         self.measured = [np.asarray(m, float) for m in measured]
         self.weights = None if weights is None else np.asarray(weights, float)
         self.bw = model.total_mass * model.gravity
+        self.charges_slip = start.params.stiction_m > 0
 
     def metrics(self, x, i: int) -> dict:
         """rmse_m, vertical/horizontal GRF RMSE (% BW), completed, the fraction of the window left."""
@@ -103,7 +106,7 @@ class LoopFeetObjective:
         s_rmse, s_v, s_h = SCALES
         return (m["rmse_m"] / s_rmse + m["vertical_pct_bw"] / (100 * s_v) + m["horizontal_pct_bw"] / (100 * s_h)
                 + m["timing_mean_abs_s"] / TOLERANCE_S + EVENT_COST * m["timing_bad_events"]
-                + m["stance_slip_m"] / SLIP_SCALE)
+                + (m["stance_slip_m"] / SLIP_SCALE if self.charges_slip else 0.0))
 
     def __call__(self, x) -> float:
         return float(np.mean([self.score(x, i) for i in range(len(self.refs))]))
@@ -134,9 +137,11 @@ class LoopFeetCalibration:
     def summary(self) -> dict:
         p = self.feet.params
         return {"method": "loop", "objective": self.cost, "start_objective": self.start_cost,
-                "objective_terms": "RMSE / 1 cm + vertical GRF RMSE / 5 % BW + horizontal GRF RMSE / 5 % BW + mean |contact timing error| / 20 ms + 0.5 per missed or extra contact event + mean stance slip / 5 mm, per window",
+                "objective_terms": "RMSE / 1 cm + vertical GRF RMSE / 5 % BW + horizontal GRF RMSE / 5 % BW + mean |contact timing error| / 20 ms + 0.5 per missed or extra contact event"
+                + (" + mean stance slip / 5 mm" if p.stiction_m > 0 else "") + ", per window",
                 "start": self.start_metrics, "calibrated": self.metrics,
-                "contact_params": {"k_h": p.k_h, "h": p.h, "a_h": p.a_h, "mu_f": p.mu_f, "v_s": p.v_s},
+                "contact_params": {"k_h": p.k_h, "h": p.h, "a_h": p.a_h, "mu_f": p.mu_f, "v_s": p.v_s,
+                                   "stiction_m": p.stiction_m},
                 "seed": self.seed, "popsize": self.popsize, "generations": self.generations,
                 "evaluations": self.evaluations, "wall_s": self.wall_s, "backend": self.backend,
                 "resumed_from": self.resumed_from}

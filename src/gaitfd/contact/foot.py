@@ -37,6 +37,7 @@ from gaitfd.model.segments import Model
 N_KNOTS = 10            # spline points per foot (the paper's choice)
 N_PARAMS = 6            # the kernels' contact parameters: ContactParams.as_array()
 OPTIONAL_PARAMS = ("stiction_m",)   # feet.toml [contact] keys that may be left out (→ default)
+FRICTION_LAWS = {"viscous": 0.0, "stick-slip": 1e-3}   # --friction choice → stiction_m (m)
 SIDES = ("r", "l")      # row order of every per-foot array
 BC_TYPE = "natural"     # spline boundary condition (see the module docstring)
 
@@ -141,7 +142,7 @@ class ContactParams:
     coefficient tends to μ_f·π/2 at high sliding speed); v_s m/s friction shape velocity. Values:
     Mouzo et al. 2015, Table 1. V = area × 1 m (planar model). n_sole_points: sole samples per foot.
     stiction_m m: the stick-slip bristle's deflection at full friction (``gaitfd.contact.friction``;
-    same sliding limit μ_f·π/2 and slope μ_f f_n / v_s); 0 gives the paper's viscous law.
+    same sliding limit μ_f·π/2 and slope μ_f f_n / v_s); 0 (default) gives the paper's viscous law.
     """
 
     k_h: float = 1e5
@@ -149,7 +150,7 @@ class ContactParams:
     a_h: float = 2e6
     mu_f: float = 0.34
     v_s: float = 0.034
-    stiction_m: float = 1e-3
+    stiction_m: float = 0.0
     n_sole_points: int = 50
 
     def __post_init__(self):
