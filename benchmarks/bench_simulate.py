@@ -5,6 +5,7 @@ warm-up, one core; and the ratio to OpenSim CMC's measured 62 s for the same 1.2
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -25,22 +26,27 @@ def main(repeats: int = 5) -> None:
     inv = run_inverse(subject)
     feet = read_feet_toml(spec.calibration_feet) if spec.calibration_feet else default_feet(subject.model)
     weights = read_weights_toml(spec.calibration_weights) if spec.calibration_weights else None
-    for h in (1e-3, 2e-3):
-        ref = build_reference(subject, inv, subject.window, h)
-        span = ref.t[-1] - ref.t[0]
-        print(f"h = {h * 1e3:.0f} ms, window {ref.t[0]:.3f}–{ref.t[-1]:.3f} s ({span:.3f} s)")
-        for case in (1, 2, 3):
-            walls = []
-            for _ in range(repeats):
-                r = simulate_case(subject.model, ref, feet, case, weights)
-                walls.append(r.wall_s)
-            w = float(np.median(walls))
-            tr = r.traj
-            state = "completed" if tr.completed else f"failed at {tr.failure_time_s:.3f} s"
-            print(f"  case {case}: {state:>18}  loop {w * 1e3:7.1f} ms  ×{(tr.t[-1] - tr.t[0]) / w:6.1f} real time  "
-                  f"{w / len(tr.t) * 1e6:5.1f} µs/step  {tr.mean_newton_iterations:.2f} Newton it/step  "
-                  f"{tr.residual_evaluations / len(tr.t):.2f} residuals/step"
-                  + (f"  vs OpenSim CMC: {OPENSIM_CMC_S / w:,.0f}× faster" if tr.completed else ""))
+    stick = replace(feet, params=replace(feet.params, stiction_m=1e-3))
+    runs = [(1e-3, c, feet, "") for c in (1, 2, 3)] + [(1e-3, 2, stick, " stick-slip")] \
+        + [(2e-3, c, feet, "") for c in (1, 2, 3)]
+    ref, last_h = None, None
+    for h, case, ft, label in runs:
+        if h != last_h:
+            last_h = h
+            ref = build_reference(subject, inv, subject.window, h)
+            span = ref.t[-1] - ref.t[0]
+            print(f"h = {h * 1e3:.0f} ms, window {ref.t[0]:.3f}–{ref.t[-1]:.3f} s ({span:.3f} s)")
+        walls = []
+        for _ in range(repeats):
+            r = simulate_case(subject.model, ref, ft, case, weights)
+            walls.append(r.wall_s)
+        w = float(np.median(walls))
+        tr = r.traj
+        state = "completed" if tr.completed else f"failed at {tr.failure_time_s:.3f} s"
+        print(f"  case {case}{label}: {state:>18}  loop {w * 1e3:7.1f} ms  ×{(tr.t[-1] - tr.t[0]) / w:6.1f} real time  "
+              f"{w / len(tr.t) * 1e6:5.1f} µs/step  {tr.mean_newton_iterations:.2f} Newton it/step  "
+              f"{tr.residual_evaluations / len(tr.t):.2f} residuals/step"
+              + (f"  vs OpenSim CMC: {OPENSIM_CMC_S / w:,.0f}× faster" if tr.completed else ""))
 
 
 if __name__ == "__main__":
