@@ -45,6 +45,15 @@ def area_centroid(P):
     return A, ((x + x1) * cr).sum() / (6 * A), ((y + y1) * cr).sum() / (6 * A)
 
 
+def second_moment_x(P):
+    """∫ x² dA (m⁴) of a simple counter-clockwise polygon (shoelace-type formula)."""
+    if len(P) < 3:
+        return 0.0
+    x, y = P[:, 0], P[:, 1]
+    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    return ((x * y1 - x1 * y) * (x * x + x * x1 + x1 * x1)).sum() / 12
+
+
 def reference_wrench(poly, params, ox, oy, th, vx, vy, om):
     """[fx, fy, cx, cy, A, v_cn, v_ct] by the slow route (stick-slip friction: stateless, i.e. the
     foot anchored where it is, so f_t comes from the sliding speed alone)."""

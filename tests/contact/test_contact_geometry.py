@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from _contact_reference import (
-    area_centroid, circle_cap, circle_polygon, clip_below_ground, world_polygon,
+    area_centroid, circle_cap, circle_polygon, clip_below_ground, second_moment_x, world_polygon,
 )
 from gaitfd.contact.foot import FootShape, default_feet, feet_arrays
-from gaitfd.contact.penetration import _penetration, _penetration_second_moment
+from gaitfd.contact.penetration import _penetration
 from gaitfd.model.human import generic_human
 
 R = 0.3
@@ -18,7 +18,7 @@ def cap_errors(r, h, n, th=0.0):
     A, depth, J = circle_cap(r, h)
     P = circle_polygon(r, n)
     a, sx, sy = _penetration(P, h, th)
-    I = _penetration_second_moment(P, h, th)
+    I = second_moment_x(clip_below_ground(world_polygon(P, 0.0, h, th)))
     cx, cy = sx / a, sy / a
     return (a - A) / A, (h - cy - depth) / depth, cx, (I - a * cx * cx - J) / J
 

@@ -58,32 +58,6 @@ def _penetration(poly, oy, th):
 
 
 @njit(cache=True)
-def _penetration_second_moment(poly, oy, th):
-    """∫ (x − ox)² dA (m⁴) of the polygon's part below y = 0 (diagnostic; see ``_penetration``)."""
-    c = math.cos(th)
-    s = math.sin(th)
-    n = poly.shape[0]
-    I = 0.0
-    x0 = c * poly[n - 1, 0] - s * poly[n - 1, 1]
-    y0 = oy + s * poly[n - 1, 0] + c * poly[n - 1, 1]
-    for j in range(n):
-        x1 = c * poly[j, 0] - s * poly[j, 1]
-        y1 = oy + s * poly[j, 0] + c * poly[j, 1]
-        if y0 <= 0.0 or y1 <= 0.0:
-            ax, ay, bx, by = x0, y0, x1, y1
-            if y1 > 0.0:
-                bx = x0 + y0 / (y0 - y1) * (x1 - x0)
-                by = 0.0
-            elif y0 > 0.0:
-                ax = x0 + y0 / (y0 - y1) * (x1 - x0)
-                ay = 0.0
-            I += (by - ay) * (ax * ax * ax + ax * ax * bx + ax * bx * bx + bx * bx * bx)
-        x0 = x1
-        y0 = y1
-    return I / 12.0
-
-
-@njit(cache=True)
 def _penetration_grad(poly, oy, th):
     """(A, Sx, Sy, dA/doy, dSx/doy, dSy/doy, dA/dth, dSx/dth, dSy/dth) — see ``_penetration``.
 
