@@ -47,7 +47,7 @@ def tuning_windows(subject) -> list[tuple[float, float]]:
 
 def calibrate_feet_stage(args, rep, out: Path, subject, inv, summary: dict):
     """GA over the sole ordinates; writes feet.toml, feet_boundaries.png, convergence_feet.png."""
-    from .analysis.figures import plot_convergence
+    from .analysis.figures import history_rows, plot_convergence
     from .calibrate.feet import GENERATIONS, POPSIZE, calibrate_feet, write_feet_result
     from .contact.foot import FRICTION_LAWS, ContactParams
 
@@ -64,7 +64,7 @@ def calibrate_feet_stage(args, rep, out: Path, subject, inv, summary: dict):
     write_feet_result(out, cal)
     results.feet_figure(out / "feet_boundaries.png", subject.model, cal.feet)
     h = cal.optimize.history
-    plot_convergence(out / "convergence_feet.png", np.c_[h["evaluations"], h["best"], h["gen_mean"]],
+    plot_convergence(out / "convergence_feet.png", history_rows(h),
                      "cost (N; moment ×10)", title="Feet calibration (GA)")
     s = cal.summary()
     s.update({"wall_s": cal.wall_s, "backend": cal.backend, "resumed_from": cal.resumed_from})
@@ -78,7 +78,7 @@ def calibrate_feet_stage(args, rep, out: Path, subject, inv, summary: dict):
 
 def tune_weights_stage(args, rep, out: Path, subject, inv, feet, summary: dict):
     """CMA-ES over the case-2 weights; writes weights.toml and convergence_weights.png."""
-    from .analysis.figures import plot_convergence
+    from .analysis.figures import history_rows, plot_convergence
     from .calibrate.weights import GENERATIONS, POPSIZE, tune_weights, write_weights_result
     from .simulate import build_reference
 
@@ -95,7 +95,7 @@ def tune_weights_stage(args, rep, out: Path, subject, inv, feet, summary: dict):
                       resume=args.resume, progress=rep.tty and not rep.quiet)
     write_weights_result(out / "weights.toml", tw, wins)
     h = tw.optimize.history
-    plot_convergence(out / "convergence_weights.png", np.c_[h["evaluations"], h["best"], h["gen_mean"]],
+    plot_convergence(out / "convergence_weights.png", history_rows(h),
                      "case-2 point RMSE (m)", title="Case-2 weights (CMA-ES)")
     from .calibrate.weights import WeightsObjective
 
@@ -117,7 +117,7 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
     """CMA-ES over the soles and contact parameters on simulated case-2 runs (gaitfd.calibrate.
     feet_loop) from ``feet``; writes feet.toml (over the GA's), feet_boundaries.png and
     convergence_feet_loop.png; summary.json ``feet_loop``."""
-    from .analysis.figures import plot_convergence
+    from .analysis.figures import history_rows, plot_convergence
     from .calibrate.feet_loop import GENERATIONS, POPSIZE, LoopFeetObjective, calibrate_feet_loop
     from .contact.foot import write_feet_toml
     from .simulate import build_reference
@@ -140,7 +140,7 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
         f"in-loop objective ({cal.summary()['objective_terms']}): {cal.start_cost:.4f} -> {cal.cost:.4f}"])
     results.feet_figure(out / "feet_boundaries.png", subject.model, cal.feet)
     h = cal.optimize.history
-    plot_convergence(out / "convergence_feet_loop.png", np.c_[h["evaluations"], h["best"], h["gen_mean"]],
+    plot_convergence(out / "convergence_feet_loop.png", history_rows(h),
                      "in-loop cost (-)", title="Feet calibration in the loop (CMA-ES)")
     summary["feet_loop"] = {**cal.summary(), "windows_s": [list(w) for w in wins]}
     a, b = cal.start_metrics[0], cal.metrics[0]

@@ -17,7 +17,7 @@ def _measured_normal(inv, ref) -> np.ndarray:
 def tune_case3_stage(args, rep, out: Path, subject, inv, feet, weights2, windows, summary: dict):
     """Writes weights_case3.toml and convergence_weights_case3.png; fills summary["weights_case3"]."""
     from . import results
-    from .analysis.figures import plot_convergence
+    from .analysis.figures import history_rows, plot_convergence
     from .analysis.metrics import point_rmse
     from .calibrate.weights import (GENERATIONS_CASE3, POPSIZE, Case3Objective, normal_grf_rmse,
                                     tune_case3_weights, write_case3_weights_result)
@@ -46,7 +46,7 @@ def tune_case3_stage(args, rep, out: Path, subject, inv, feet, weights2, windows
                             progress=rep.tty and not rep.quiet)
     write_case3_weights_result(out / "weights_case3.toml", tw, windows)
     h = tw.optimize.history
-    plot_convergence(out / "convergence_weights_case3.png", np.c_[h["evaluations"], h["best"], h["gen_mean"]],
+    plot_convergence(out / "convergence_weights_case3.png", history_rows(h),
                      "tracking / case 2 + vertical GRF / case 2", title="Case-3 weights (CMA-ES)")
     x_tuned = np.log(tw.weights[:model.ndof]).tolist() + np.log(tw.weights[model.ndof:] / grf0).tolist()
     entry = lambda rmse, grf, ok: {"rmse_m": rmse, "vertical_grf_rmse_N": grf, "completed": bool(ok)}

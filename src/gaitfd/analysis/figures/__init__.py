@@ -9,7 +9,7 @@ extension +), repeated in the panel titles. One module per figure family; :mod:`
 their shared look.
 """
 
-from .convergence import plot_convergence
+from .convergence import history_rows, plot_convergence
 from .feet import plot_feet_boundaries
 from .grf import plot_grf
 from .joints import plot_joint_angles, plot_joint_moments
@@ -18,6 +18,6 @@ from .style import coordinate_label
 from .tracking import linear_trend, plot_base_coordinates, plot_coordinate, plot_normal_force
 
 __all__ = ["LEFT_SEGMENTS", "SEGMENTS", "coordinate_label", "linear_trend", "plot_base_coordinates",
-           "plot_convergence", "plot_coordinate", "plot_feet_boundaries", "plot_grf",
+           "history_rows", "plot_convergence", "plot_coordinate", "plot_feet_boundaries", "plot_grf",
            "plot_joint_angles", "plot_joint_moments", "plot_normal_force", "plot_stick_figures",
            "stick_lines"]

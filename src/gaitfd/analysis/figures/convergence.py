@@ -1,4 +1,4 @@
-"""Optimiser convergence: best and median per generation, best so far."""
+"""Optimiser convergence: best and mean per generation, best so far."""
 
 from __future__ import annotations
 
@@ -13,11 +13,11 @@ from .style import new_figure, save
 def _convergence_figure(history, ylabel, xlabel, title) -> Figure:
     h = np.asarray(history, dtype=float)
     if h.ndim != 2 or h.shape[1] != 3 or h.shape[0] == 0:
-        raise ValueError(f"history: shape {h.shape}, expected (n, 3) rows (x, best, median)")
+        raise ValueError(f"history: shape {h.shape}, expected (n, 3) rows (x, best, mean)")
     x, best, med = h.T
     fig = new_figure(7.0, 4.2)
     ax = fig.add_subplot()
-    ax.plot(x, med, color="tab:blue", alpha=0.45, lw=1.2, marker=".", ms=3, label="median")
+    ax.plot(x, med, color="tab:blue", alpha=0.45, lw=1.2, marker=".", ms=3, label="mean of generation")
     ax.plot(x, best, color="tab:blue", lw=1.5, marker=".", ms=4, label="best of generation")
     ax.step(x, np.minimum.accumulate(best), where="post", color="black", lw=1.2, ls="--",
             label="best so far")
@@ -34,6 +34,11 @@ def _convergence_figure(history, ylabel, xlabel, title) -> Figure:
 
 def plot_convergence(path, history, ylabel: str, *, xlabel: str = "function evaluations",
                      title: str = "") -> Path:
-    """Optimiser convergence: ``history`` rows (evaluations or generation, best, median) with
-    the best-so-far envelope; log y when every value is positive."""
+    """Optimiser convergence: ``history`` rows (evaluations or generation, that generation's best,
+    its mean) with the best-so-far envelope; log y when every value is positive."""
     return save(_convergence_figure(history, ylabel, xlabel, title), path)
+
+
+def history_rows(history: dict) -> np.ndarray:
+    """``plot_convergence`` rows from an optimiser history (``gaitfd.calibrate.optimize``)."""
+    return np.c_[history["evaluations"], history["gen_best"], history["gen_mean"]]
