@@ -17,7 +17,7 @@ from .sticks import LEFT_SEGMENTS, SEGMENTS, plot_stick_figures, stick_lines
 from .style import coordinate_label
 from .tracking import linear_trend, plot_base_coordinates, plot_coordinate, plot_normal_force
 
-__all__ = ["LEFT_SEGMENTS", "SEGMENTS", "coordinate_label", "linear_trend", "plot_base_coordinates",
-           "history_rows", "plot_convergence", "plot_coordinate", "plot_feet_boundaries", "plot_grf",
+__all__ = ["LEFT_SEGMENTS", "SEGMENTS", "coordinate_label", "history_rows", "linear_trend",
+           "plot_base_coordinates", "plot_convergence", "plot_coordinate", "plot_feet_boundaries", "plot_grf",
            "plot_joint_angles", "plot_joint_moments", "plot_normal_force", "plot_stick_figures",
            "stick_lines"]
