@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .contact.sole_height import soles_from_stance
 from .errors import UserError
 from .io.data import MarkerData
 from .io.trial import Trial
@@ -24,16 +25,15 @@ from .model.segments import GRAVITY as G, Model
 from .prep.heading import find_heading, rotate_forces, rotate_markers
 from .prep.plates import assign_plates
 from .prep.prepare import PreparedForces, prepare_forces
-from .contact.sole_height import soles_from_stance
 from .prep.signal import SplineTrajectory, lowpass
 from .prep.static_pose import static_from_motion
 from .prep.treadmill import to_overground
 from .prep.window import SIDE, choose_window, foot_down
 
 
-# the coordinates each segment's landmarks drive (fixed at neutral when they are missing)
 SOLE_SHIFT_WARN_M = 0.015  # a sole moved more than this by the walk's foot-flat frames is warned about
 
+# the coordinates each segment's landmarks drive (fixed at neutral when they are missing)
 _SEGMENT_COORD = {
     "trunk": None, "r_thigh": "r_hip", "r_shank": "r_knee", "r_foot": "r_ankle", "l_thigh": "l_hip",
     "l_shank": "l_knee", "l_foot": "l_ankle", "head": "neck", "r_upper_arm": "r_shoulder",

@@ -175,3 +175,17 @@ def test_facade_checks_shapes_and_types():
     z, zd = random_contact_state(2)
     np.testing.assert_array_equal(foot_wrenches(MODEL, FA, z, zd),
                                   foot_wrenches(MODEL, FEET, z, zd))
+
+
+@pytest.mark.parametrize("stiction_m", [0.0, 1e-3])
+def test_contact_series_is_the_facade_row_by_row(stiction_m):
+    from gaitfd.contact.volumetric import contact_series
+    from _contact_reference import lowered_random_state
+
+    feet = default_feet(MODEL, ContactParams(stiction_m=stiction_m))
+    states = [lowered_random_state(MODEL, feet_arrays(MODEL, feet), s) for s in range(6)]
+    Z, ZD = np.array([s[0] for s in states]), np.array([s[1] for s in states])
+    W = contact_series(MODEL, feet, Z, ZD)
+    assert np.any(W[:, :, 1] > 0)
+    for i in range(len(Z)):
+        np.testing.assert_array_equal(W[i], foot_wrenches(MODEL, feet, Z[i], ZD[i]))

@@ -12,8 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contact.foot import feet_arrays
-from ..contact.volumetric import foot_wrenches
+from ..contact.volumetric import contact_series
 
 FEET = ("r", "l")
 THRESHOLD_BW = 0.02   # contact: normal force above this fraction of body weight
@@ -24,11 +23,7 @@ EDGE_S = 0.005        # events this close outside the window count (a window sta
 
 def replay_normal_forces(model, feet, z: np.ndarray, zd: np.ndarray) -> np.ndarray:
     """(n, 2) N: the contact model's normal force per foot (r, l) along (z, zd) (n, 14)."""
-    fa = feet_arrays(model, feet)  # the soles sampled once, not at every frame
-    out = np.empty((z.shape[0], 2))
-    for i in range(z.shape[0]):
-        out[i] = foot_wrenches(model, fa, z[i], zd[i])[:, 1]
-    return out
+    return contact_series(model, feet, z, zd)[:, :, 1]
 
 
 def _edges(t: np.ndarray, on: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -77,22 +77,18 @@ def stance_slip(model, t, z, zd, wrench, min_fraction: float = 0.1) -> dict:
     weight): the sliding path ∫|v_x| dt of the foot's material point under the centre of pressure
     (its velocity along the ground; zero for a foot that rolls without sliding, whatever its CoP
     does)."""
-    from ..model.kinematics import frames, point_velocity
+    from ..model.kinematics import frame_trajectory
 
     bw = model.total_mass * model.gravity
+    _, origin, omega, vorigin = frame_trajectory(model, z, zd)
+    dt = np.gradient(t) if t.shape[0] > 1 else np.zeros(1)
     out = {}
     for k, f in enumerate(("r", "l")):
         seg = model.feet[f]
         loaded = wrench[:, k, 1] > min_fraction * bw
-        speed = np.zeros(t.shape[0])
-        for i in np.flatnonzero(loaded):
-            theta, origin = frames(model, z[i])
-            c, s = np.cos(theta[seg]), np.sin(theta[seg])
-            d = np.array([wrench[i, k, 2], 0.0]) - origin[seg]
-            local = (c * d[0] + s * d[1], -s * d[0] + c * d[1])
-            speed[i] = abs(float(point_velocity(model, z[i], zd[i], seg, local)[0]))
+        # v_x of the point (px, 0): v_o + ω × (p − o), whose x part does not depend on px
+        speed = np.where(loaded, np.abs(vorigin[:, seg, 0] + omega[:, seg] * origin[:, seg, 1]), 0.0)
         edges = np.flatnonzero(np.diff(np.r_[0, loaded.astype(np.int8), 0]))
-        dt = np.gradient(t) if t.shape[0] > 1 else np.zeros(1)
         out[f] = [float(np.sum(speed[a:b] * dt[a:b])) for a, b in zip(edges[::2], edges[1::2])]
     return out
 

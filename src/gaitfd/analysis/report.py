@@ -44,10 +44,10 @@ CAPTIONS = {
                                "that removes the base residuals).",
     "feet_boundaries": "Sole splines and their control ordinates in the foot frames (paper's "
                        "Figure 3).",
-    "convergence_feet": "Feet calibration (GA): best and median cost per generation.",
+    "convergence_feet": "Feet calibration (GA): best and mean cost per generation, best so far.",
     "convergence_feet_loop": "Feet calibrated in the loop (CMA-ES on simulated case-2 runs): best and "
-                             "median cost per generation.",
-    "convergence_weights": "Case-2 weights (CMA-ES): best and median objective per generation.",
+                             "mean cost per generation, best so far.",
+    "convergence_weights": "Case-2 weights (CMA-ES): best and mean objective per generation, best so far.",
 }
 _SECTION_FIGURES = {"headline": ("walk",), "base": ("base_coordinates",),
                     "angles": ("r_hip_angle", "stick_figures"), "grf": ("grf", "l_normal_force"),

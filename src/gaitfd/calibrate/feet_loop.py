@@ -100,7 +100,10 @@ class LoopFeetObjective:
                 "stance_slip_m": float(np.mean(slips)) if slips else 0.0}
 
     def score(self, x, i: int) -> float:
-        m = self.metrics(x, i)
+        return self.cost(self.metrics(x, i))
+
+    def cost(self, m: dict) -> float:
+        """The cost of one window's :meth:`metrics`."""
         if not m["completed"]:
             return FAIL_BASE + FAIL_SLOPE * m["left"]
         s_rmse, s_v, s_h = SCALES
@@ -160,9 +163,11 @@ def calibrate_feet_loop(objective: LoopFeetObjective, generations: int = GENERAT
         res = minimize(objective, CMAES, config, evaluator=ev, checkpoint=checkpoint, resume=resume,
                        progress=progress, label="calibrating feet in the loop")
         backend = ev.backend
-    start = objective(x0)
-    x = res.x if res.f <= start else x0
     per = lambda v: [objective.metrics(v, i) for i in range(len(objective.refs))]
-    return LoopFeetCalibration(feet_from_x(objective.start, x), min(res.f, start), start, per(x0), per(x),
+    m0 = per(x0)
+    start = float(np.mean([objective.cost(m) for m in m0]))   # = objective(x0), simulated once
+    x = res.x if res.f <= start else x0
+    return LoopFeetCalibration(feet_from_x(objective.start, x), min(res.f, start), start, m0,
+                               m0 if x is x0 else per(x),
                                seed, popsize, res.generations, res.evaluations, time.perf_counter() - t0,
                                backend, res.resumed_from, res)

@@ -46,7 +46,7 @@ reference foot rotates about an almost still ankle, so the sole slides back and 
 pushes forward whatever the sole; (3) under stance loads a millimetre of penetration changes the
 normal force by tens of newtons, finer than marker-based foot kinematics resolve.
 
-Speed: the frames of every sample (``_frames``/``_frame_velocities``) are computed once per trial;
+Speed: the frames of every sample (``frame_trajectory``) are computed once per trial;
 a candidate only changes the sole polygon, obtained as B·ȳ (the natural cubic spline is linear in
 its ordinates: B is the spline's basis sampled at the kernels' sole points, equal to
 ``FootShape.polygon`` to rounding).
@@ -63,8 +63,8 @@ from numba import njit
 
 from gaitfd.contact.foot import N_KNOTS, SIDES, ContactParams, Feet, FootShape, default_foot_shape
 from gaitfd.contact.friction import friction_state
-from gaitfd.contact.volumetric import _add_contact_forces
-from gaitfd.model.kinematics import _frame_velocities, _frames
+from gaitfd.contact.volumetric import _add_contact_forces, _contact_series
+from gaitfd.model.kinematics import frame_trajectory
 from gaitfd.model.segments import Model
 
 BELOW_M = 0.003             # lower bound: this much below the default heel–toe line
@@ -143,20 +143,6 @@ def _ankle_moment(W, ox, oy):
 
 
 @njit(cache=True)
-def _grf_series(parent, theta, origin, omega, vorigin, seg, poly, params, W_out):
-    """Per sample i the contact report W_out[i] (2, 4) of both feet along precomputed frames.
-
-    theta (m, nseg), origin (m, nseg, 2), omega (m, nseg), vorigin (m, nseg, 2): the frames of
-    each sample; seg, poly, params: ``FeetArrays``.
-    """
-    Q = np.zeros(parent.shape[0] + 2)
-    fs = friction_state()   # unused: params has no stick-slip (see FeetObjective)
-    for i in range(theta.shape[0]):
-        _add_contact_forces(parent, theta[i], origin[i], omega[i], vorigin[i], seg, poly, params,
-                            fs, Q, W_out[i])
-
-
-@njit(cache=True)
 def _grf_sse(parent, theta, origin, omega, vorigin, seg, poly, params, target, sse):
     """sse (2, 3) := per foot Σᵢ e² of [normal, tangential, ankle moment] vs target (m, 2, 3)."""
     Q = np.zeros(parent.shape[0] + 2)
@@ -195,7 +181,7 @@ class FeetObjective:
         params = params if params is not None else ContactParams()
         z = np.ascontiguousarray(z, float)
         zd = np.ascontiguousarray(zd, float)
-        m, nseg = z.shape[0], model.nseg
+        m = z.shape[0]
         if z.shape != (m, model.ndof) or zd.shape != z.shape:
             raise ValueError(f"z, zd: shapes {z.shape}, {zd.shape}, expected (m, {model.ndof})")
         target_wrench = np.asarray(target_wrench, float)
@@ -211,14 +197,7 @@ class FeetObjective:
         self.weights = np.array(weights, float)
         self.bounds = bounds
         self.n_var = 2 * N_KNOTS
-        self.theta = np.empty((m, nseg))
-        self.origin = np.empty((m, nseg, 2))
-        self.omega = np.empty((m, nseg))
-        self.vorigin = np.empty((m, nseg, 2))
-        for i in range(m):
-            _frames(model.parent, model.joint, z[i], self.theta[i], self.origin[i])
-            _frame_velocities(model.parent, model.joint, self.theta[i], zd[i], self.omega[i],
-                              self.vorigin[i])
+        self.theta, self.origin, self.omega, self.vorigin = frame_trajectory(model, z, zd)
         xs, B = zip(*(_sole_basis(bounds.x[f], self.n_sole) for f in range(2)))
         self.xs, self.B = np.array(xs), np.array(B)
         self.target_wrench = target_wrench.copy()
@@ -266,7 +245,7 @@ class FeetObjective:
     def wrenches(self, v) -> np.ndarray:
         """(m, 2, 4) the model's [fx, fy, px, mz about (px, 0)] per sample and foot."""
         W = np.empty((self.theta.shape[0], 2, 4))
-        _grf_series(self.parent, self.theta, self.origin, self.omega, self.vorigin, self.seg,
+        _contact_series(self.parent, self.theta, self.origin, self.omega, self.vorigin, self.seg,
                     self.polygons(v), self.params, W)
         return W
 

@@ -17,8 +17,9 @@ ft = fx.
 
 Kernels (numba, allocation-free; rows of per-foot arrays: 0 = right, 1 = left; see
 ``FeetArrays``): ``_foot_wrench``, ``_add_contact_forces`` (and, re-exported from
-``gaitfd.contact.derivatives``, ``_contact_derivatives``). Public façade: ``foot_wrenches``,
-``contact_generalized_forces``, ``contact_details``, ``contact_derivatives``.
+``gaitfd.contact.derivatives``, ``_contact_derivatives``), ``_contact_series``. Public façade:
+``foot_wrenches``, ``contact_generalized_forces``, ``contact_details``, ``contact_derivatives``,
+``contact_series``.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from gaitfd.model.kinematics import _check_state, _frame_velocities, _frames
+from gaitfd.model.kinematics import _check_state, _frame_velocities, _frames, frame_trajectory
 from gaitfd.model.segments import Model
 
 from .derivatives import _contact_derivatives
@@ -120,6 +121,29 @@ def _add_contact_forces(parent, theta, origin, omega, vorigin, foot_seg, poly, p
             for c in range(4):
                 wrench_out[i, c] = 0.0
 
+
+
+@njit(cache=True)
+def _contact_series(parent, theta, origin, omega, vorigin, seg, poly, params, W_out):
+    """Per sample i the report W_out[i] (2, 4) of both feet along precomputed frames (theta (m,
+    nseg), origin (m, nseg, 2), omega (m, nseg), vorigin (m, nseg, 2), e.g. ``frame_trajectory``),
+    each sample stateless (stick-slip anchored where the foot is, as the façade's default)."""
+    Q = np.zeros(parent.shape[0] + 2)
+    fs = friction_state()
+    for i in range(theta.shape[0]):
+        _friction_reset(fs, theta[i], origin[i], seg)
+        _add_contact_forces(parent, theta[i], origin[i], omega[i], vorigin[i], seg, poly, params,
+                            fs, Q, W_out[i])
+
+
+def contact_series(model: Model, feet: Feet | FeetArrays, Z, ZD) -> np.ndarray:
+    """(n, 2, 4) per sample and foot [fx N, fy N, px m, mz N·m] along (Z, ZD) (n, ndof), each
+    sample evaluated statelessly (see ``_fresh_state``)."""
+    fa = _arrays(model, feet)
+    theta, origin, omega, vorigin = frame_trajectory(model, Z, ZD)
+    W = np.empty((theta.shape[0], 2, 4))
+    _contact_series(model.parent, theta, origin, omega, vorigin, fa.seg, fa.poly, fa.params, W)
+    return W
 
 
 # --------------------------------------------------------------------------------------------

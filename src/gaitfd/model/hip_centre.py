@@ -58,13 +58,8 @@ MAX_RESIDUAL_M = 0.015   # RMS misfit of the rigid-joint model above which the f
 def pelvis_frames(r_asis: np.ndarray, l_asis: np.ndarray, back: np.ndarray):
     """:func:`pelvis_frame` of every frame: origins (n, 3) and rotations (n, 3, 3) whose columns
     are ex, ey, ez (pelvis coordinates p_local = Rᵀ (p − origin)), m."""
-    origin = 0.5 * (r_asis + l_asis)
-    ez = r_asis - l_asis
-    ez = ez / np.linalg.norm(ez, axis=1, keepdims=True)
-    ex = origin - back
-    ex = ex - ez * np.sum(ex * ez, axis=1, keepdims=True)
-    ex = ex / np.linalg.norm(ex, axis=1, keepdims=True)
-    return origin, np.stack([ex, np.cross(ez, ex), ez], axis=2)
+    per = [pelvis_frame(r, l, b) for r, l, b in zip(r_asis, l_asis, back)]
+    return np.array([p[0] for p in per]), np.array([np.column_stack(p[1:]) for p in per])
 
 
 def functional_centre(thigh: np.ndarray, lateral_m: float):

@@ -119,6 +119,22 @@ def frames(model: Model, z) -> tuple[np.ndarray, np.ndarray]:
     return theta, origin
 
 
+def frame_trajectory(model: Model, Z, ZD) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every segment's frame and its rates for each row of (Z, ZD) (n, ndof): theta (n, nseg) rad,
+    origin (n, nseg, 2) m, omega (n, nseg) rad/s, vorigin (n, nseg, 2) m/s."""
+    Z = np.ascontiguousarray(Z, dtype=np.float64)
+    ZD = np.ascontiguousarray(ZD, dtype=np.float64)
+    if Z.ndim != 2 or Z.shape[1] != model.ndof or ZD.shape != Z.shape:
+        raise ValueError(f"Z, ZD: shapes {Z.shape}, {ZD.shape}, expected (n, {model.ndof})")
+    n, nseg = Z.shape[0], model.nseg
+    theta, origin = np.empty((n, nseg)), np.empty((n, nseg, 2))
+    omega, vorigin = np.empty((n, nseg)), np.empty((n, nseg, 2))
+    for i in range(n):
+        _frames(model.parent, model.joint, Z[i], theta[i], origin[i])
+        _frame_velocities(model.parent, model.joint, theta[i], ZD[i], omega[i], vorigin[i])
+    return theta, origin, omega, vorigin
+
+
 def points_world(model: Model, z, seg, local) -> np.ndarray:
     """World positions (npts, 2) m of local points ``local`` (npts, 2) fixed to segments ``seg``."""
     z = _check_state(model, z)
