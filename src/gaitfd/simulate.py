@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .contact.foot import Feet, feet_arrays
-from .control.ctc import N_GRF, STATUS_MESSAGES, ctc_residual, ctc_workspace, replay
+from .control.ctc import LOST_CODES, N_GRF, STATUS_MESSAGES, ctc_residual, ctc_workspace, replay
 from .control.pivots import HYSTERESIS, choose_outputs, output_matrix
 from .control.row_weights import equal_contribution_weights, row_magnitudes, row_residuals
 from .dynamics.integrate import Trajectory, integrate
@@ -115,7 +115,7 @@ class CaseResult:
     @property
     def lost(self) -> bool:
         """Stopped because the motion was lost (a :class:`LossLimits` limit), not a numerical failure."""
-        return not self.traj.completed and (self.traj.failure_reason or "").startswith("lost")
+        return not self.traj.completed and self.traj.flag in LOST_CODES
 
 
 def ankle_moment(model, z: np.ndarray, wrench: np.ndarray, foot: str) -> np.ndarray:
@@ -243,7 +243,7 @@ def _run(model, params, ref, ws, fall_height, progress, pivots):
     traj = Trajectory(t, z, zd, zdd, cat("newton_iterations"), last.completed, last.failure_reason,
                       last.failure_time_s, sum(tr.tangent_updates for tr, _ in parts),
                       sum(tr.residual_evaluations for tr, _ in parts),
-                      sum(tr.line_search_backtracks for tr, _ in parts), parts[0][0].h)
+                      sum(tr.line_search_backtracks for tr, _ in parts), parts[0][0].h, last.flag)
     m = t.shape[0]
     U, W, Y2 = np.zeros((m, model.ndof - 3)), np.zeros((m, 2, 4)), np.zeros((m, N_GRF))
     a = 0

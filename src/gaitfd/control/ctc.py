@@ -25,6 +25,7 @@ from ..model.kinematics import _point_jacobian
 
 # status codes flagged to the integrator (FORCE_BOUND, TRUNK_LOST, BASE_LOST: the motion is lost)
 TORQUE_BOUND, FORCE_BOUND, SINGULAR, TRUNK_LOST, BASE_LOST = 1, 2, 3, 4, 5
+LOST_CODES = (FORCE_BOUND, TRUNK_LOST, BASE_LOST)
 STATUS_MESSAGES = {TORQUE_BOUND: "joint torque above the bound (N·m)",
                    FORCE_BOUND: "lost: a foot's normal force above the bound (N)",
                    SINGULAR: "the controller's least-squares system is singular",

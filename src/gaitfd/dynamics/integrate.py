@@ -274,7 +274,8 @@ def integrator_workspace(ndof: int) -> tuple:
 class Trajectory:
     """Result of :func:`integrate`. t (n,) s; z, zd, zdd (n, ndof) (m, rad; per s; per s²);
     newton_iterations (n,) per step (0 for the first sample); completed: reached t1;
-    failure_reason / failure_time_s: why and when it stopped (None if completed);
+    failure_reason / failure_time_s: why and when it stopped (None if completed); flag: the
+    residual's status code when a flag stopped it (0 otherwise);
     tangent_updates, residual_evaluations: work counters; h: the step used (s)."""
 
     t: np.ndarray
@@ -289,6 +290,7 @@ class Trajectory:
     residual_evaluations: int = 0
     line_search_backtracks: int = 0
     h: float = 0.0
+    flag: int = 0
 
     @property
     def mean_newton_iterations(self) -> float:
@@ -379,16 +381,17 @@ def integrate(model: Model, residual_fn, params, z0, zd0, t0: float, t1: float, 
         c = int(ws[0][0])
         msg = (status_messages or {}).get(c, f"residual flagged status {c}")
         reason = f"{msg} (value {ws[0][1]:.6g})"
-    traj = _traj(T, Z, ZD, ZDD, ITERS, max(keep, 1), False, reason, t_fail, info, h)
+    traj = _traj(T, Z, ZD, ZDD, ITERS, max(keep, 1), False, reason, t_fail, info, h,
+                 int(ws[0][0]) if code == FLAGGED else 0)
     if raise_on_failure:
         raise SimulationFailed(t_fail, reason, partial=traj)
     return traj
 
 
-def _traj(T, Z, ZD, ZDD, ITERS, n, completed, reason, t_fail, info, h) -> Trajectory:
+def _traj(T, Z, ZD, ZDD, ITERS, n, completed, reason, t_fail, info, h, flag=0) -> Trajectory:
     return Trajectory(T[:n].copy(), Z[:n].copy(), ZD[:n].copy(), ZDD[:n].copy(), ITERS[:n].copy(),
                       completed, reason, t_fail, int(info[_I_NREFRESH]), int(info[_I_NEVAL]),
-                      int(info[_I_NBACK]), h)
+                      int(info[_I_NBACK]), h, flag)
 
 
 def _vec(a, n, name):
