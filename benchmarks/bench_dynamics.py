@@ -57,11 +57,12 @@ def _loop_mq(n, parent, joint, mass, com, inertia, z, zd, g, dws, M, Q):
 
 
 @njit
-def _loop_contact(n, parent, dws, seg, poly, cpar, fs, Q, W):
+def _loop_contact(n, parent, dws, seg, poly, toe, hinge, cpar, fs, Q, W):
     s = 0.0
     for _ in range(n):
         dws[1][3, 1] += 1e-12
-        _add_contact_forces(parent, dws[0], dws[1], dws[2], dws[3], seg, poly, cpar, fs, Q, W)
+        _add_contact_forces(parent, dws[0], dws[1], dws[2], dws[3], seg, poly, toe, hinge, cpar, fs,
+                            Q, W)
         s += W[0, 1]
     return s
 
@@ -149,7 +150,7 @@ def main():
         _mass_bias(*arrs, zc, zd * 0.1, g, ws[4], M, Q)
         W = ws[5]
         print(f"  contact, both feet           "
-              f"{best_us(lambda n: _loop_contact(n, model.parent, ws[4], *params[12:15], friction_state(), Q, W), N, R):7.2f} µs"
+              f"{best_us(lambda n: _loop_contact(n, model.parent, ws[4], *params[12:17], friction_state(), Q, W), N, R):7.2f} µs"
               f"   (feet {params[13].shape[1]}-point polygons, both in contact)")
         zr = zc
     else:

@@ -32,13 +32,13 @@ class TrialRun:
         return float(self.summary["cases"][str(case)]["rmse_m"])
 
 
-def _feet(feet, spec, model):
+def _feet(feet, spec, subject):
     from .contact.foot import Feet, default_feet, read_feet_toml
 
     if isinstance(feet, Feet):
         return feet, "given"
     path = Path(feet) if feet is not None else spec.calibration_feet
-    return (read_feet_toml(path), str(path)) if path else (default_feet(model), "default")
+    return (read_feet_toml(path), str(path)) if path else (default_feet(subject.model, toes=subject.toes), "default")
 
 
 def _weights(weights, spec):
@@ -80,7 +80,7 @@ def run_trial(path: str | os.PathLike | None = None, cases=(1, 2, 3), out: str |
     checked = check_inputs(trial)
     subject = prepare_subject(trial, checked)
     inv = run_inverse(subject)
-    feet_obj, feet_src = _feet(feet, trial.spec, subject.model)
+    feet_obj, feet_src = _feet(feet, trial.spec, subject)
     w, w_src = _weights(weights, trial.spec)
     settings = {"cases": cases, "step_ms": step_ms, "feet": feet_src, "weights": w_src,
                 "case3_grf_weights": list(case3_grf_weights or ()) or "derived",

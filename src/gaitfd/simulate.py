@@ -189,7 +189,8 @@ def ctc_params(model, feet: Feet, ref: Reference, case: int, weights, gains: Gai
     trunk_max, base_max, f_max = lost.arrays(model)
     c = np.ascontiguousarray
     return (model.parent, model.joint, model.mass, model.com, model.inertia, float(model.gravity),
-            c(fa.seg, dtype=np.int64), c(fa.poly, dtype=float), c(fa.params, dtype=float),
+            c(fa.seg, dtype=np.int64), c(fa.poly, dtype=float), c(fa.toe, dtype=float),
+            c(fa.hinge, dtype=float), c(fa.params, dtype=float),
             c(sel, dtype=np.int64), c(w, dtype=float), float(gains.cp), float(gains.cv_value),
             float(gains.kp), float(ref.t[0]), ref.h, c(ref.z), c(ref.zd), c(ref.zdd), c(ref.y2),
             c(ref.y2d), int(n2), float(u_max), float(f_max),
@@ -197,7 +198,7 @@ def ctc_params(model, feet: Feet, ref: Reference, case: int, weights, gains: Gai
 
 
 def _with_sel(params: tuple, sel) -> tuple:
-    return params[:9] + (np.ascontiguousarray(sel, dtype=np.int64),) + params[10:]
+    return params[:11] + (np.ascontiguousarray(sel, dtype=np.int64),) + params[12:]
 
 
 def _run(model, params, ref, ws, fall_height, progress, pivots):
@@ -281,16 +282,16 @@ def simulate_case(model, ref: Reference, feet: Feet, case: int, weights=None,
         else:
             variant = "literal paper weights" if tuple(grf_weights) == PAPER_GRF_WEIGHTS else "given weights"
     params = ctc_params(model, feet, ref, case, weights, gains, grf_weights=grf_weights, lost=lost)
-    n2 = params[21]
-    ws = ctc_workspace(model, len(params[9]), n2)
+    n2 = params[23]
+    ws = ctc_workspace(model, len(params[11]), n2)
     if warmup:  # JIT warm-up (compiled code is cached on disk: this loads it) so wall_s is the loop's
         integrate(model, ctc_residual, params, ref.z[0], ref.zd[0], float(ref.t[0]), float(ref.t[2]),
                   ref.h, ws=ws, fall_height=None, raise_on_failure=False)
     pivots = (recheck_s, hysteresis) if case == 1 and case1_outputs == "pivots" else None
     traj, U, W, Y2, changes, wall = _run(model, params, ref, ws, fall_height, progress, pivots)
     if case == 1 and not changes:
-        changes = ((float(ref.t[0]), np.asarray(params[9])),)
-    res = CaseResult(case, traj, U, W, Y2, wall, np.asarray(params[10]), changes, variant)
+        changes = ((float(ref.t[0]), np.asarray(params[11])),)
+    res = CaseResult(case, traj, U, W, Y2, wall, np.asarray(params[12]), changes, variant)
     if raise_on_failure and not traj.completed:
         raise SimulationFailed(traj.failure_time_s, traj.failure_reason, partial=res)
     return res

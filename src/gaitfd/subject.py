@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .contact.sole_height import soles_from_stance
+from .contact.toe import toes_from_walk
 from .errors import UserError
 from .io.data import MarkerData
 from .io.trial import Trial
@@ -49,7 +50,8 @@ class Subject:
     reactions; window (start_s, end_s); time (n,) s marker frames; z_ik (n, 14) raw IK; z (n, 14)
     low-pass filtered; motion: spline of the filtered z (value/d1/d2 at any time);
     marker_rmse_m: per IK target (landmarks and markers) RMS residual, m; notes: warnings shown;
-    inputs: how the input was read (heading, static pose, plates, window and why, mass check).
+    inputs: how the input was read (heading, static pose, plates, window and why, mass check);
+    toes: {side: (toe_m, toe_ratio)} the toes the feet need (``gaitfd.contact.toe``; {}: none).
     """
 
     trial: Trial
@@ -65,6 +67,7 @@ class Subject:
     fixed_coords: tuple[str, ...] = ()
     notes: tuple[str, ...] = field(default_factory=tuple)
     inputs: dict = field(default_factory=dict)
+    toes: dict = field(default_factory=dict)
 
     @property
     def belt_speed_mps(self) -> float:
@@ -382,7 +385,8 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     motion = SplineTrajectory(t, z_f)
     fy = {f: np.nan_to_num(np.interp(t, forces.time, forces.feet[f][:, 1], left=0.0, right=0.0)) for f in forces.feet}
     model, soles = soles_from_stance(model, t, z_f, fy)
-    inputs = {**c.inputs, "soles_from_stance": soles}
+    toes, inputs_toes = toes_from_walk(model, t, z_f, fy)
+    inputs = {**c.inputs, "soles_from_stance": soles, "toes": inputs_toes}
     for f, r in soles.items():
         if r["moved"] and max(abs(r["heel_shift_m"]), abs(r["toe_shift_m"])) > SOLE_SHIFT_WARN_M:
             msg = (f"{spec.path}: the {f} foot's sole sits {1000 * r['heel_shift_m']:+.0f} mm (heel) / "
@@ -390,4 +394,4 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
             warnings.warn(msg)
             notes.append(msg)
     return Subject(trial, model, mmap, forces, window, t, z_ik, z_f, motion,
-                   dict(zip(res.names, map(float, res.rmse_m))), tuple(fixed), tuple(notes), inputs)
+                   dict(zip(res.names, map(float, res.rmse_m))), tuple(fixed), tuple(notes), inputs, toes)

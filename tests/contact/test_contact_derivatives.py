@@ -93,7 +93,7 @@ def test_wrench_and_generalized_force_derivatives_vs_finite_differences(seed, fa
     fs = friction_state()
     theta, origin = frames(MODEL, z - 1e-3 * zd)
     _friction_reset(fs, theta, origin, FA.seg)
-    fs[:, S0] = np.random.default_rng(seed).uniform(-0.5e-3, 0.5e-3, 2)
+    fs[:, S0] = np.random.default_rng(seed).uniform(-0.5e-3, 0.5e-3, fs.shape[0])
     d = contact_derivatives(MODEL, FA, z, zd, fs)
     W = foot_wrenches(MODEL, FA, z, zd, fs)
     assert np.any(W[:, 1] > 0)

@@ -72,22 +72,31 @@ def grf_errors(t, wrench, t_ref, ref: dict, bw: float, cop_min_fraction: float =
     return out
 
 
-def stance_slip(model, t, z, zd, wrench, min_fraction: float = 0.1) -> dict:
+def stance_slip(model, t, z, zd, wrench, feet=None, min_fraction: float = 0.1) -> dict:
     """Per foot, the slip (m) of each simulated stance (normal force above ``min_fraction`` of body
     weight): the sliding path ∫|v_x| dt of the foot's material point under the centre of pressure
     (its velocity along the ground; zero for a foot that rolls without sliding, whatever its CoP
-    does)."""
+    does). With ``feet`` that have toes, a CoP ahead of the hinge is the toe's material point."""
+    from ..contact.foot import feet_arrays
+    from ..contact.toe import _toe_frame
     from ..model.kinematics import frame_trajectory
 
     bw = model.total_mass * model.gravity
-    _, origin, omega, vorigin = frame_trajectory(model, z, zd)
+    theta, origin, omega, vorigin = frame_trajectory(model, z, zd)
+    fa = feet_arrays(model, feet) if feet is not None else None
     dt = np.gradient(t) if t.shape[0] > 1 else np.zeros(1)
     out = {}
     for k, f in enumerate(("r", "l")):
         seg = model.feet[f]
         loaded = wrench[:, k, 1] > min_fraction * bw
         # v_x of the point (px, 0): v_o + ω × (p − o), whose x part does not depend on px
-        speed = np.where(loaded, np.abs(vorigin[:, seg, 0] + omega[:, seg] * origin[:, seg, 1]), 0.0)
+        vx = vorigin[:, seg, 0] + omega[:, seg] * origin[:, seg, 1]
+        if fa is not None and fa.toe[k, 1, 0] > 0:
+            for i in np.flatnonzero(loaded):
+                r = _toe_frame(fa.hinge[k], *origin[i, seg], theta[i, seg], *vorigin[i, seg], omega[i, seg])
+                if wrench[i, k, 2] > r[0]:
+                    vx[i] = r[3] + r[5] * r[1]
+        speed = np.where(loaded, np.abs(vx), 0.0)
         edges = np.flatnonzero(np.diff(np.r_[0, loaded.astype(np.int8), 0]))
         out[f] = [float(np.sum(speed[a:b] * dt[a:b])) for a, b in zip(edges[::2], edges[1::2])]
     return out
@@ -130,7 +139,7 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
     pooled = lambda lab, comp: float(np.sqrt(np.mean([grf[lab][f][comp] ** 2 for f in ("r", "l")])))
     in_win = (t_id >= tr.t[0] - 1e-9) & (t_id <= ref.t[-1] + 1e-9)
     peak_meas = {f: float(measured[f][in_win, 1].max()) if in_win.any() else 0.0 for f in ("r", "l")}
-    slips = stance_slip(model, tr.t, tr.z, tr.zd, result.wrench)
+    slips = stance_slip(model, tr.t, tr.z, tr.zd, result.wrench, feet)
     return {
         "completed": bool(tr.completed),
         "lost": bool(result.lost),

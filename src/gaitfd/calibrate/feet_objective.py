@@ -62,6 +62,7 @@ import numpy as np
 from numba import njit
 
 from gaitfd.contact.foot import N_KNOTS, SIDES, ContactParams, Feet, FootShape, default_foot_shape
+from gaitfd.contact.toe import toe_hinge, toe_plate
 from gaitfd.contact.friction import friction_state
 from gaitfd.contact.volumetric import _add_contact_forces, _contact_series
 from gaitfd.model.kinematics import frame_trajectory
@@ -81,22 +82,26 @@ COMPONENTS = ("normal", "tangential", "moment")
 @dataclass(frozen=True)
 class FeetBounds:
     """x (2, 10) m fixed abscissae per foot (rows r, l); nominal (2, 10) m the straight heel–toe
-    line of the default sole; lower, upper (20,) m the bounds of [ȳ_r, ȳ_l]."""
+    line of the default sole; lower, upper (20,) m the bounds of [ȳ_r, ȳ_l]; toes (2, 2) the
+    fixed [toe_m m, toe_ratio] per foot (``gaitfd.contact.toe``; toe_m 0: none)."""
 
     x: np.ndarray
     nominal: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
+    toes: np.ndarray
 
     def feet(self, v, params: ContactParams | None = None) -> Feet:
         """The Feet for a design vector v (20,)."""
         y = np.asarray(v, float).reshape(2, N_KNOTS)
-        return Feet(FootShape(self.x[0], y[0]), FootShape(self.x[1], y[1]),
+        return Feet(*(FootShape(self.x[f], y[f], *self.toes[f]) for f in range(2)),
                     params if params is not None else ContactParams())
 
 
-def feet_bounds(model: Model, below_m: float = BELOW_M, above_m: float = ABOVE_M) -> FeetBounds:
-    """Bounds of the 20 ordinates around each foot's default heel–toe line (see the module)."""
+def feet_bounds(model: Model, below_m: float = BELOW_M, above_m: float = ABOVE_M,
+                toes: dict | None = None) -> FeetBounds:
+    """Bounds of the 20 ordinates around each foot's default heel–toe line (see the module);
+    toes {side: (toe_m, toe_ratio)} (``Subject.toes``) carried by every candidate."""
     if not (below_m > 0 and above_m > 0):
         raise ValueError("below_m and above_m must be > 0")
     xs, nom = [], []
@@ -109,9 +114,10 @@ def feet_bounds(model: Model, below_m: float = BELOW_M, above_m: float = ABOVE_M
         raise ValueError("above_m would put the sole above the ankle")
     lower = (nominal - below_m).ravel()
     upper = (nominal + above_m).ravel()
-    for a in (x, nominal, lower, upper):
+    toe = np.array([(toes or {}).get(side, (0.0, 1.0)) for side in SIDES], float)
+    for a in (x, nominal, lower, upper, toe):
         a.setflags(write=False)
-    return FeetBounds(x, nominal, lower, upper)
+    return FeetBounds(x, nominal, lower, upper, toe)
 
 
 def _heel_toe(model: Model, side: str) -> tuple[float, float]:
@@ -143,7 +149,7 @@ def _ankle_moment(W, ox, oy):
 
 
 @njit(cache=True)
-def _grf_sse(parent, theta, origin, omega, vorigin, seg, poly, params, target, sse):
+def _grf_sse(parent, theta, origin, omega, vorigin, seg, poly, toe, hinge, params, target, sse):
     """sse (2, 3) := per foot Σᵢ e² of [normal, tangential, ankle moment] vs target (m, 2, 3)."""
     Q = np.zeros(parent.shape[0] + 2)
     W = np.zeros((2, 4))
@@ -152,8 +158,8 @@ def _grf_sse(parent, theta, origin, omega, vorigin, seg, poly, params, target, s
             sse[f, c] = 0.0
     fs = friction_state()   # unused: params has no stick-slip (see FeetObjective)
     for i in range(theta.shape[0]):
-        _add_contact_forces(parent, theta[i], origin[i], omega[i], vorigin[i], seg, poly, params,
-                            fs, Q, W)
+        _add_contact_forces(parent, theta[i], origin[i], omega[i], vorigin[i], seg, poly, toe, hinge,
+                            params, fs, Q, W)
         for f in range(2):
             k = seg[f]
             e = W[f, 1] - target[i, f, 0]
@@ -200,6 +206,7 @@ class FeetObjective:
         self.theta, self.origin, self.omega, self.vorigin = frame_trajectory(model, z, zd)
         xs, B = zip(*(_sole_basis(bounds.x[f], self.n_sole) for f in range(2)))
         self.xs, self.B = np.array(xs), np.array(B)
+        self.toe = np.stack([toe_plate(bounds.toes[f, 0]) for f in range(2)])
         self.target_wrench = target_wrench.copy()
         self.target = np.empty((m, 2, 3))
         for f in range(2):
@@ -225,11 +232,16 @@ class FeetObjective:
             poly[f, n + 1] = (self.xs[f][0], top)
         return poly
 
+    def hinges(self, v) -> np.ndarray:
+        """(2, 4) the toe hinges of v (as ``FootShape.hinge``)."""
+        y = np.asarray(v, float).reshape(2, N_KNOTS)
+        return np.stack([toe_hinge(self.bounds.x[f], y[f], self.bounds.toes[f, 1]) for f in range(2)])
+
     def sse(self, v) -> np.ndarray:
         """(2, 3) per foot Σ e² of [normal N², tangential N², ankle moment (N·m)²]."""
         out = np.empty((2, 3))
         _grf_sse(self.parent, self.theta, self.origin, self.omega, self.vorigin, self.seg,
-                 self.polygons(v), self.params, self.target, out)
+                 self.polygons(v), self.toe, self.hinges(v), self.params, self.target, out)
         return out
 
     def rmse(self, v) -> np.ndarray:
@@ -246,14 +258,15 @@ class FeetObjective:
         """(m, 2, 4) the model's [fx, fy, px, mz about (px, 0)] per sample and foot."""
         W = np.empty((self.theta.shape[0], 2, 4))
         _contact_series(self.parent, self.theta, self.origin, self.omega, self.vorigin, self.seg,
-                    self.polygons(v), self.params, W)
+                    self.polygons(v), self.toe, self.hinges(v), self.params, W)
         return W
 
     def fingerprint(self) -> str:
         """A digest of everything the cost depends on (checkpoints refuse other problems)."""
         h = hashlib.sha256()
         for a in (self.theta, self.origin, self.omega, self.vorigin, self.target, self.B,
-                  self.params, self.weights, self.bounds.lower, self.bounds.upper):
+                  self.params, self.weights, self.bounds.lower, self.bounds.upper,
+                  self.bounds.toes):
             h.update(np.ascontiguousarray(a).tobytes())
         return h.hexdigest()[:16]
 
@@ -271,7 +284,7 @@ def feet_objective(subject, inverse, *, params: ContactParams | None = None,
     """The calibration cost for a subject: reference motion and consistent wrenches in the
     window (``target``: foot → (m_all, 4) to fit other wrenches, e.g. synthetic ones)."""
     m = _window_samples(subject, inverse)
-    bounds = bounds if bounds is not None else feet_bounds(subject.model)
+    bounds = bounds if bounds is not None else feet_bounds(subject.model, toes=subject.toes)
     target = inverse.consistent if target is None else target
     tw = np.stack([np.asarray(target[s], float)[m] for s in SIDES], axis=1)
     return FeetObjective(subject.model, bounds, inverse.time[m], inverse.z[m], inverse.zd[m], tw,

@@ -12,6 +12,7 @@ from numba import njit
 
 from .friction import _bristle, _off_ground, _sat
 from .penetration import _penetration_grad
+from .toe import _toe_chain, _toe_frame
 
 
 @njit(cache=True)
@@ -110,95 +111,136 @@ def _foot_wrench_grad(poly, params, fs, ox, oy, th, vx, vy, om, out, g):
 
 
 @njit(cache=True)
-def _contact_derivatives(parent, theta, origin, omega, vorigin, foot_seg, poly, params, fstate,
-                         wrench_out, fgrad, dW_dz, dW_dzd, dQ_dz, dQ_dzd):
+def _region_derivatives(parent, origin, omega, f, fx, fy, cx, cy, g, dWz, dWzd, dQ_dz, dQ_dzd):
+    """Add one contact region's terms (force (fx, fy) N at (cx, cy) m on segment f's chain, its
+    partials g (4, 6) w.r.t. the foot frame) into dWz, dWzd (4, ndof): d[fx, fy, cx·fy, −cy·fx]
+    /dz and /dż, and into dQ_dz, dQ_dzd (ndof, ndof)."""
+    ndof = dWz.shape[1]
+    ox = origin[f, 0]
+    oy = origin[f, 1]
+    for j in range(ndof):
+        # column j of the foot-frame Jacobian Jq (3,) and of H = d(v_ankle)/dz (2,)
+        if j == 0:
+            q0, q1, q2, h0, h1 = 1.0, 0.0, 0.0, 0.0, 0.0
+        elif j == 1:
+            q0, q1, q2, h0, h1 = 0.0, 1.0, 0.0, 0.0, 0.0
+        else:
+            m = j - 2
+            # is m on the foot's chain?
+            k = f
+            while k >= 0 and k != m:
+                k = parent[k]
+            if k < 0:
+                continue
+            q0 = -(oy - origin[m, 1])
+            q1 = ox - origin[m, 0]
+            q2 = 1.0
+            # H[:, j] = −Σ_{k ∈ chain} ż_{2+k} (o − origin_{max(m, k)})
+            h0 = 0.0
+            h1 = 0.0
+            k = f
+            while k >= 0:
+                zk = omega[k] - omega[parent[k]] if k > 0 else omega[0]
+                d = k if k > m else m
+                h0 -= zk * (ox - origin[d, 0])
+                h1 -= zk * (oy - origin[d, 1])
+                k = parent[k]
+        dfx = g[0, 0] * q0 + g[0, 1] * q1 + g[0, 2] * q2 + g[0, 3] * h0 + g[0, 4] * h1
+        dfy = g[1, 0] * q0 + g[1, 1] * q1 + g[1, 2] * q2 + g[1, 3] * h0 + g[1, 4] * h1
+        dcx = g[2, 0] * q0 + g[2, 1] * q1 + g[2, 2] * q2
+        dcy = g[3, 0] * q0 + g[3, 1] * q1 + g[3, 2] * q2
+        vfx = g[0, 3] * q0 + g[0, 4] * q1 + g[0, 5] * q2
+        vfy = g[1, 3] * q0 + g[1, 4] * q1 + g[1, 5] * q2
+        dWz[0, j] += dfx
+        dWz[1, j] += dfy
+        dWz[2, j] += dcx * fy + cx * dfy
+        dWz[3, j] -= dcy * fx + cy * dfx
+        dWzd[0, j] += vfx
+        dWzd[1, j] += vfy
+        dWzd[2, j] += cx * vfy
+        dWzd[3, j] -= cy * vfx
+        dQ_dz[0, j] += dfx
+        dQ_dz[1, j] += dfy
+        dQ_dzd[0, j] += vfx
+        dQ_dzd[1, j] += vfy
+        k = f
+        while k >= 0:
+            okx = origin[k, 0]
+            oky = origin[k, 1]
+            # d(origin_k)/dz_j
+            if j == 0:
+                dox, doy = 1.0, 0.0
+            elif j == 1:
+                dox, doy = 0.0, 1.0
+            elif j - 2 < k:          # m is a strict ancestor of k (both on the chain)
+                m = j - 2
+                dox = -(oky - origin[m, 1])
+                doy = okx - origin[m, 0]
+            else:
+                dox, doy = 0.0, 0.0
+            dQ_dz[2 + k, j] += ((dcx - dox) * fy + (cx - okx) * dfy
+                                - (dcy - doy) * fx - (cy - oky) * dfx)
+            dQ_dzd[2 + k, j] += (cx - okx) * vfy - (cy - oky) * vfx
+            k = parent[k]
+
+
+@njit(cache=True)
+def _contact_derivatives(parent, theta, origin, omega, vorigin, foot_seg, poly, toe, hinge, params,
+                         fstate, wrench_out, fgrad, dW_dz, dW_dzd, dQ_dz, dQ_dzd):
     """Derivatives of the contact report and generalized forces with respect to z and ż.
 
-    Inputs as ``_add_contact_forces`` (fstate: its committed part held fixed). Writes wrench_out (2, 4) (as there), fgrad (2, 4, 6) (per
-    foot ``_foot_wrench_grad``'s g: rows [fx, fy, cx, cy], cols d/d[ox, oy, th, vx, vy, om] of the
-    foot frame), dW_dz and dW_dzd (2, 4, ndof): d[fx, fy, px, mz]/dz and /dż per foot (fn = fy,
+    Inputs as ``_add_contact_forces`` (fstate: its committed part held fixed). Writes wrench_out
+    (2, 4) (as there), fgrad (4, 4, 6) (per region — soles r, l, then toes r, l — its
+    ``_foot_wrench_grad`` partials [fx, fy, cx, cy] w.r.t. the foot frame's [ox, oy, th, vx, vy,
+    om]), dW_dz and dW_dzd (2, 4, ndof): d[fx, fy, px, mz]/dz and /dż per foot (fn = fy,
     ft = fx). *Adds* into dQ_dz and dQ_dzd (ndof, ndof): dQ_contact/dz and dQ_contact/dż, so the
     caller can accumulate a Newton tangent. Exact for the polygon model (no finite differences).
     """
     ndof = dW_dz.shape[2]
-    for i in range(foot_seg.shape[0]):
+    nf = foot_seg.shape[0]
+    for i in range(nf):
         f = foot_seg[i]
-        g = fgrad[i]
-        ox = origin[f, 0]
-        oy = origin[f, 1]
+        ox, oy, th = origin[f, 0], origin[f, 1], theta[f]
+        vx, vy, om = vorigin[f, 0], vorigin[f, 1], omega[f]
+        dWz = dW_dz[i]
+        dWzd = dW_dzd[i]
         for r in range(4):
             for j in range(ndof):
-                dW_dz[i, r, j] = 0.0
-                dW_dzd[i, r, j] = 0.0
+                dWz[r, j] = 0.0
+                dWzd[r, j] = 0.0
             wrench_out[i, r] = 0.0
         fx, fy, cx, cy, A, vcn, vct = _foot_wrench_grad_core(
-            poly[i], params, fstate[i], ox, oy, theta[f], vorigin[f, 0], vorigin[f, 1], omega[f], g)
-        if not fy > 0.0:
+            poly[i], params, fstate[i], ox, oy, th, vx, vy, om, fgrad[i])
+        sfx = sfy = smx = smz = 0.0
+        px = cx
+        if fy > 0.0:
+            _region_derivatives(parent, origin, omega, f, fx, fy, cx, cy, fgrad[i], dWz, dWzd,
+                                dQ_dz, dQ_dzd)
+            sfx, sfy, smx, smz = fx, fy, cx * fy, -cy * fx
+        gt = fgrad[nf + i]
+        for r in range(4):
+            for c in range(6):
+                gt[r, c] = 0.0
+        if toe[i, 1, 0] > 0.0:
+            t = _toe_frame(hinge[i], ox, oy, th, vx, vy, om)
+            fx, fy, cx, cy, A, vcn, vct = _foot_wrench_grad_core(
+                toe[i], params, fstate[nf + i], t[0], t[1], t[2], t[3], t[4], t[5], gt)
+            if fy > 0.0:
+                # gt is w.r.t. the toe frame: chain it to the foot frame in place, row by row
+                _toe_chain(gt, om, t[6], t[7], t[8], t[9], gt)
+                _region_derivatives(parent, origin, omega, f, fx, fy, cx, cy, gt, dWz, dWzd,
+                                    dQ_dz, dQ_dzd)
+                px = (smx + cx * fy) / (sfy + fy) if sfy > 0.0 else cx
+                sfx += fx
+                sfy += fy
+                smz -= cy * fx
+        if not sfy > 0.0:
             continue
-        wrench_out[i, 0] = fx
-        wrench_out[i, 1] = fy
-        wrench_out[i, 2] = cx
-        wrench_out[i, 3] = -cy * fx
+        wrench_out[i, 0] = sfx
+        wrench_out[i, 1] = sfy
+        wrench_out[i, 2] = px
+        wrench_out[i, 3] = smz
+        # row 2 holds d(Σ cx·fy): px = Σ cx·fy / Σ fy
         for j in range(ndof):
-            # column j of the foot-frame Jacobian Jq (3,) and of H = d(v_ankle)/dz (2,)
-            if j == 0:
-                q0, q1, q2, h0, h1 = 1.0, 0.0, 0.0, 0.0, 0.0
-            elif j == 1:
-                q0, q1, q2, h0, h1 = 0.0, 1.0, 0.0, 0.0, 0.0
-            else:
-                m = j - 2
-                # is m on the foot's chain?
-                k = f
-                while k >= 0 and k != m:
-                    k = parent[k]
-                if k < 0:
-                    continue
-                q0 = -(oy - origin[m, 1])
-                q1 = ox - origin[m, 0]
-                q2 = 1.0
-                # H[:, j] = −Σ_{k ∈ chain} ż_{2+k} (o − origin_{max(m, k)})
-                h0 = 0.0
-                h1 = 0.0
-                k = f
-                while k >= 0:
-                    zk = omega[k] - omega[parent[k]] if k > 0 else omega[0]
-                    d = k if k > m else m
-                    h0 -= zk * (ox - origin[d, 0])
-                    h1 -= zk * (oy - origin[d, 1])
-                    k = parent[k]
-            dfx = g[0, 0] * q0 + g[0, 1] * q1 + g[0, 2] * q2 + g[0, 3] * h0 + g[0, 4] * h1
-            dfy = g[1, 0] * q0 + g[1, 1] * q1 + g[1, 2] * q2 + g[1, 3] * h0 + g[1, 4] * h1
-            dcx = g[2, 0] * q0 + g[2, 1] * q1 + g[2, 2] * q2
-            dcy = g[3, 0] * q0 + g[3, 1] * q1 + g[3, 2] * q2
-            vfx = g[0, 3] * q0 + g[0, 4] * q1 + g[0, 5] * q2
-            vfy = g[1, 3] * q0 + g[1, 4] * q1 + g[1, 5] * q2
-            dW_dz[i, 0, j] = dfx
-            dW_dz[i, 1, j] = dfy
-            dW_dz[i, 2, j] = dcx
-            dW_dz[i, 3, j] = -(dcy * fx + cy * dfx)
-            dW_dzd[i, 0, j] = vfx
-            dW_dzd[i, 1, j] = vfy
-            dW_dzd[i, 3, j] = -cy * vfx
-            dQ_dz[0, j] += dfx
-            dQ_dz[1, j] += dfy
-            dQ_dzd[0, j] += vfx
-            dQ_dzd[1, j] += vfy
-            k = f
-            while k >= 0:
-                okx = origin[k, 0]
-                oky = origin[k, 1]
-                # d(origin_k)/dz_j
-                if j == 0:
-                    dox, doy = 1.0, 0.0
-                elif j == 1:
-                    dox, doy = 0.0, 1.0
-                elif j - 2 < k:          # m is a strict ancestor of k (both on the chain)
-                    m = j - 2
-                    dox = -(oky - origin[m, 1])
-                    doy = okx - origin[m, 0]
-                else:
-                    dox, doy = 0.0, 0.0
-                dQ_dz[2 + k, j] += ((dcx - dox) * fy + (cx - okx) * dfy
-                                    - (dcy - doy) * fx - (cy - oky) * dfx)
-                dQ_dzd[2 + k, j] += (cx - okx) * vfy - (cy - oky) * vfx
-                k = parent[k]
+            dWz[2, j] = (dWz[2, j] - px * dWz[1, j]) / sfy
+            dWzd[2, j] = (dWzd[2, j] - px * dWzd[1, j]) / sfy

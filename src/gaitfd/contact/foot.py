@@ -15,6 +15,10 @@ if the sole reaches above the ankle). For the contact kernels the sole is sample
 ``ContactParams.n_sole_points`` points equally spaced in x̄; the polygon (sole heel → toe, then the
 two top corners toe → heel: counter-clockwise) is clipped exactly against the ground, see
 ``gaitfd.contact.volumetric``.
+
+Toes (beyond the paper; ``toe_m`` > 0): where the sole ends at the metatarsal heads, a toe plate
+``toe_m`` long hinged at the sole's end, whose angle follows the foot's by ``toe_ratio`` when the
+foot plantarflexes (``gaitfd.contact.toe``).
 """
 
 from __future__ import annotations
@@ -33,6 +37,8 @@ from scipy.interpolate import CubicSpline
 from gaitfd.errors import UserError
 from gaitfd.io.atomic import atomic_write_text
 from gaitfd.model.segments import Model
+
+from .toe import toe_hinge, toe_plate
 
 N_KNOTS = 10            # spline points per foot (the paper's choice)
 N_PARAMS = 6            # the kernels' contact parameters: ContactParams.as_array()
@@ -53,10 +59,15 @@ class FootShape:
     x (n,) m strictly increasing (equally spaced heel → toe for the defaults), y (n,) m the
     ordinates ȳᵢ; coefs (4, n − 1) the spline's piecewise-polynomial coefficients (scipy ``PPoly``
     layout: on [xᵢ, xᵢ₊₁], s(x̄) = Σₖ coefs[k, i] (x̄ − xᵢ)^(3 − k)), computed here, read-only.
+    toe_m m the toe plate's length beyond the sole's end (0: none, the foot ends there);
+    toe_ratio (−, 0–1) how much of the foot's plantarflexion the toe follows (1: rigid, 0: stays
+    flat on the ground; ``gaitfd.contact.toe``).
     """
 
     x: np.ndarray
     y: np.ndarray
+    toe_m: float = 0.0
+    toe_ratio: float = 1.0
     coefs: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -70,6 +81,11 @@ class FootShape:
             raise ValueError("FootShape: x and y must be finite")
         if np.any(np.diff(x) <= 0):
             raise ValueError("FootShape.x must be strictly increasing (heel → toe)")
+        for name in ("toe_m", "toe_ratio"):
+            problem = _toe_problem(name, getattr(self, name))
+            if problem:
+                raise ValueError(f"FootShape.{name}: {problem}")
+            object.__setattr__(self, name, float(getattr(self, name)))
         coefs = np.ascontiguousarray(CubicSpline(x, y, bc_type=BC_TYPE).c)
         for name, a in (("x", x), ("y", y), ("coefs", coefs)):
             a.setflags(write=False)
@@ -78,7 +94,8 @@ class FootShape:
     def __eq__(self, other):
         if not isinstance(other, FootShape):
             return NotImplemented
-        return np.array_equal(self.x, other.x) and np.array_equal(self.y, other.y)
+        return (np.array_equal(self.x, other.x) and np.array_equal(self.y, other.y)
+                and self.toe_m == other.toe_m and self.toe_ratio == other.toe_ratio)
 
     __hash__ = None
 
@@ -88,8 +105,8 @@ class FootShape:
         return float(self.x[-1] - self.x[0])
 
     def with_ordinates(self, y) -> "FootShape":
-        """The same abscissae with new ordinates (the calibration's design variables)."""
-        return FootShape(self.x, y)
+        """The same abscissae and toe with new ordinates (the calibration's design variables)."""
+        return FootShape(self.x, y, self.toe_m, self.toe_ratio)
 
     def __call__(self, xq) -> np.ndarray:
         """ȳ (m) of the sole at x̄ = xq (array-like; linear extension of the end cubics beyond)."""
@@ -108,6 +125,26 @@ class FootShape:
         sole = self.sole(n)
         top = max(0.0, float(sole[:, 1].max()) + 0.01)
         return np.vstack([sole, [[self.x[-1], top], [self.x[0], top]]])
+
+    def toe_polygon(self) -> np.ndarray:
+        """(4, 2) m the toe plate in its own frame (origin at the hinge; zeros when no toe)."""
+        return toe_plate(self.toe_m)
+
+    def hinge(self) -> np.ndarray:
+        """(4,) the toe's hinge [x̄ m, ȳ m, sole-line angle β rad, toe_ratio] (``gaitfd.contact.toe``)."""
+        return toe_hinge(self.x, self.y, self.toe_ratio)
+
+
+def _toe_problem(name: str, v) -> str:
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        return f"must be a number, got {v!r}"
+    if not math.isfinite(v):
+        return f"must be finite, got {v}"
+    if name == "toe_m" and not 0.0 <= v <= 0.2:
+        return f"must be in 0..0.2 m, got {v}"
+    if name == "toe_ratio" and not 0.0 <= v <= 1.0:
+        return f"must be in 0..1, got {v}"
+    return ""
 
 
 @njit(cache=True)
@@ -203,12 +240,16 @@ class FeetArrays(NamedTuple):
     """What the numba kernels take (row 0 = right foot, row 1 = left foot).
 
     seg (2,) int64 foot segment indices; poly (2, npoly, 2) m the foot regions as CCW polygons in
-    the foot frames (npoly = n_sole_points + 2); params (N_PARAMS,) ``ContactParams.as_array``.
+    the foot frames (npoly = n_sole_points + 2); params (N_PARAMS,) ``ContactParams.as_array``;
+    toe (2, 4, 2) m the toe plates in their frames (zeros: no toe), hinge (2, 4) their hinges
+    (``FootShape.hinge``).
     """
 
     seg: np.ndarray
     poly: np.ndarray
     params: np.ndarray
+    toe: np.ndarray
+    hinge: np.ndarray
 
 
 def feet_arrays(model: Model, feet: Feet) -> FeetArrays:
@@ -221,15 +262,20 @@ def feet_arrays(model: Model, feet: Feet) -> FeetArrays:
         raise ValueError(f"model {model.name!r} has no feet {{'r': seg, 'l': seg}}") from None
     n = feet.params.n_sole_points
     poly = np.ascontiguousarray(np.stack([feet.shape(s).polygon(n) for s in SIDES]))
-    return FeetArrays(seg, poly, feet.params.as_array())
+    toe = np.ascontiguousarray(np.stack([feet.shape(s).toe_polygon() for s in SIDES]))
+    hinge = np.ascontiguousarray(np.stack([feet.shape(s).hinge() for s in SIDES]))
+    return FeetArrays(seg, poly, feet.params.as_array(), toe, hinge)
 
 
-def default_foot_shape(model: Model, side: str, rounding_m: float = 0.005) -> FootShape:
+def default_foot_shape(model: Model, side: str, rounding_m: float = 0.005,
+                       toe: tuple[float, float] = (0.0, 1.0)) -> FootShape:
     """A sensible uncalibrated sole from the model's heel and toe points.
 
     10 points equally spaced from the heel to the toe point; flat at the heel/toe height (linear
     between them), curling up smoothly at both ends: ȳᵢ += rounding_m·uᵢ⁸ with u from −1 (heel) to
     +1 (toe), i.e. 5 mm at the extreme points, 0.7 mm at the next ones, < 0.05 mm in the middle.
+    toe: (toe_m, toe_ratio) of the toe plate (default none; see ``gaitfd.contact.toe``); with a
+    toe the sole's front end does not curl up (the toe carries on from it, hinged on the line).
     """
     if side not in SIDES:
         raise ValueError(f"side must be 'r' or 'l', got {side!r}")
@@ -241,16 +287,20 @@ def default_foot_shape(model: Model, side: str, rounding_m: float = 0.005) -> Fo
     seg = model.feet[side]
     if model.point_seg[ih] != seg or model.point_seg[it] != seg:
         raise ValueError(f"{side}_heel / {side}_toe are not points of the {side} foot segment")
-    heel, toe = model.point_local[ih], model.point_local[it]
-    x = np.linspace(heel[0], toe[0], N_KNOTS)
+    heel, tip = model.point_local[ih], model.point_local[it]
+    x = np.linspace(heel[0], tip[0], N_KNOTS)
     u = np.linspace(-1.0, 1.0, N_KNOTS)
-    y = np.interp(x, [heel[0], toe[0]], [heel[1], toe[1]]) + rounding_m * u ** 8
-    return FootShape(x, y)
+    if toe[0] > 0:
+        u = np.minimum(u, 0.0)
+    y = np.interp(x, [heel[0], tip[0]], [heel[1], tip[1]]) + rounding_m * u ** 8
+    return FootShape(x, y, *toe)
 
 
-def default_feet(model: Model, params: ContactParams | None = None) -> Feet:
-    """Both default soles (``default_foot_shape``) with Table 1's contact parameters."""
-    return Feet(default_foot_shape(model, "r"), default_foot_shape(model, "l"),
+def default_feet(model: Model, params: ContactParams | None = None, toes: dict | None = None) -> Feet:
+    """Both default soles (``default_foot_shape``) with Table 1's contact parameters; toes:
+    {side: (toe_m, toe_ratio)} (e.g. ``Subject.toes``; default none)."""
+    toes = toes or {}
+    return Feet(*(default_foot_shape(model, s, toe=toes.get(s, (0.0, 1.0))) for s in SIDES),
                 params if params is not None else ContactParams())
 
 
@@ -300,6 +350,9 @@ def format_feet_toml(feet: Feet, comments: str | list[str] | tuple[str, ...] = (
             "x = [" + ", ".join(_fmt(v) for v in s.x) + "]  # m, foot frame",
             "y = [" + ", ".join(_fmt(v) for v in s.y) + "]  # m, foot frame",
         ]
+        if s.toe_m > 0:
+            lines += [f"toe_m = {_fmt(s.toe_m)}  # m, toe plate beyond the sole's end (hinged there)",
+                      f"toe_ratio = {_fmt(s.toe_ratio)}  # -, of the foot's plantarflexion the toe follows"]
     return "\n".join(lines) + "\n"
 
 
@@ -359,7 +412,7 @@ def parse_feet_toml(text: str, where: str = "feet.toml") -> Feet:
     shapes = {}
     for side in SIDES:
         t = _table(where, feet_t[side], f"feet.{side}")
-        _keys(where, t, f"feet.{side}", ("x", "y"))
+        _keys(where, t, f"feet.{side}", ("x", "y"), ("toe_m", "toe_ratio"))
         x = _number_list(where, t["x"], f"feet.{side}.x")
         y = _number_list(where, t["y"], f"feet.{side}.y")
         if x.size < 4:
@@ -372,7 +425,14 @@ def parse_feet_toml(text: str, where: str = "feet.toml") -> Feet:
         if bad.size:
             raise UserError(where, f"feet.{side}.x: not strictly increasing at index "
                             f"{bad[0] + 1}", "list the points from heel to toe")
-        shapes[side] = FootShape(x, y)
+        toe = {}
+        for key in ("toe_m", "toe_ratio"):
+            if key in t:
+                problem = _toe_problem(key, t[key])
+                if problem:
+                    raise UserError(where, f"feet.{side}.{key}: {problem}")
+                toe[key] = t[key]
+        shapes[side] = FootShape(x, y, **toe)
     return Feet(shapes["r"], shapes["l"], params)
 
 

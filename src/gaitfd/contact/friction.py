@@ -40,8 +40,9 @@ S0, OX0, OY0, TH0, S1, OX1, OY1, TH1, T_STEP = range(9)
 
 @njit(cache=True)
 def friction_state():
-    """(2, 9) a fresh friction state (rows: right, left foot); resets at its first use."""
-    fs = np.zeros((2, 9))
+    """(4, 9) a fresh friction state (rows: right, left foot, then their toes,
+    ``gaitfd.contact.toe``); resets at its first use."""
+    fs = np.zeros((4, 9))
     fs[:, T_STEP] = np.nan
     return fs
 
@@ -49,18 +50,25 @@ def friction_state():
 @njit(cache=True)
 def _friction_advance(fstate, t, theta, origin, foot_seg):
     """Commit the pending bristles when t (s) moves past the step in hand; reset when t moves back
-    (or on a fresh state), anchoring each foot at its current pose."""
+    (or on a fresh state), anchoring each foot at its current pose (each toe where it is first
+    evaluated: its pose is left unknown, NaN)."""
     ts = fstate[0, T_STEP]
     if ts == ts and t == ts:
         return
     reset = not (ts == ts) or t < ts
-    for i in range(foot_seg.shape[0]):
+    nf = foot_seg.shape[0]
+    for i in range(fstate.shape[0]):
         if reset:
-            f = foot_seg[i]
             fstate[i, S0] = 0.0
-            fstate[i, OX0] = origin[f, 0]
-            fstate[i, OY0] = origin[f, 1]
-            fstate[i, TH0] = theta[f]
+            if i < nf:
+                f = foot_seg[i]
+                fstate[i, OX0] = origin[f, 0]
+                fstate[i, OY0] = origin[f, 1]
+                fstate[i, TH0] = theta[f]
+            else:
+                fstate[i, OX0] = np.nan
+                fstate[i, OY0] = np.nan
+                fstate[i, TH0] = np.nan
         else:
             for c in range(4):
                 fstate[i, S0 + c] = fstate[i, S1 + c]
@@ -88,7 +96,12 @@ def _sat(u):
 @njit(cache=True)
 def _bristle(fs, delta, ox, oy, th, rx, ry):
     """(s m, ds/dΔ, Δ m, dΔ/dox, dΔ/doy|r, dΔ/dth|r, dΔ/drx, dΔ/dry) for the foot's material point at
-    the centroid offset (rx, ry) m from the ankle (ox, oy) at angle th; records the pending state."""
+    the centroid offset (rx, ry) m from the ankle (ox, oy) at angle th; records the pending state.
+    A committed pose not yet known (NaN: a toe after a reset) is taken as this one."""
+    if not fs[OX0] == fs[OX0]:
+        fs[OX0] = ox
+        fs[OY0] = oy
+        fs[TH0] = th
     phi = fs[TH0] - th
     c = math.cos(phi)
     s_ = math.sin(phi)

@@ -11,9 +11,11 @@ Per foot, with V = A × 1 m (m³) and the centroid c = (cx, cy):
     force (fx, fy) = (f_t, f_n) applied at c.
 With ``stiction_m`` δ > 0, f_t is instead the stick-slip law of ``gaitfd.contact.friction`` (an
 elastic bristle per foot, whose state ``fstate`` every kernel takes and updates).
-Report (grf.sto layout) per foot: [fx, fy, px, mz] with px = cx (centre of pressure on the ground
-line; 0 when the foot carries no force) and mz = −cy·fx, the moment about (px, 0). Thus fn = fy,
-ft = fx.
+A foot with a toe (``gaitfd.contact.toe``) has a second such region, the toe plate, evaluated the
+same way in the toe's frame; its force acts on the foot where it touches.
+Report (grf.sto layout) per foot: [fx, fy, px, mz] summed over its regions, with px = Σ cx·fy / Σ fy
+(centre of pressure on the ground line; 0 when the foot carries no force) and mz = −Σ cy·fx, the
+moment about (px, 0). Thus fn = fy, ft = fx.
 
 Kernels (numba, allocation-free; rows of per-foot arrays: 0 = right, 1 = left; see
 ``FeetArrays``): ``_foot_wrench``, ``_add_contact_forces`` (and, re-exported from
@@ -37,6 +39,7 @@ from .derivatives import _contact_derivatives
 from .foot import N_PARAMS, Feet, FeetArrays, feet_arrays
 from .friction import _bristle, _friction_reset, _off_ground, _sat, friction_state
 from .penetration import _penetration
+from .toe import _toe_frame
 
 N_DETAIL = 7   # _foot_wrench out: fx, fy, cx, cy, A, v_cn, v_ct
 
@@ -90,41 +93,64 @@ def _foot_wrench(poly, params, fs, ox, oy, th, vx, vy, om, out):
 # --------------------------------------------------------------------------------------------
 
 @njit(cache=True)
-def _add_contact_forces(parent, theta, origin, omega, vorigin, foot_seg, poly, params, fstate,
-                        Q, wrench_out):
+def _apply(parent, origin, f, fx, fy, cx, cy, Q):
+    """Q += Jᵀ f for a force (fx, fy) N at the world point (cx, cy) m of segment f's chain."""
+    Q[0] += fx
+    Q[1] += fy
+    k = f
+    while k >= 0:
+        Q[2 + k] += (cx - origin[k, 0]) * fy - (cy - origin[k, 1]) * fx
+        k = parent[k]
+
+
+@njit(cache=True)
+def _add_contact_forces(parent, theta, origin, omega, vorigin, foot_seg, poly, toe, hinge, params,
+                        fstate, Q, wrench_out):
     """Add both feet's contact generalized forces Jᵀf into Q (ndof,) and write the report.
 
     parent (nseg,) int64; theta (nseg,), origin (nseg, 2), omega (nseg,), vorigin (nseg, 2): from
     ``_frames`` / ``_frame_velocities`` at (z, ż); foot_seg (2,) int64, poly (2, npoly, 2),
-    params (6,): ``FeetArrays``; fstate (2, 9) ``friction_state`` (advanced by the caller with
-    ``_friction_advance``; its pending part is written). Q is *added to*. wrench_out (2, 4) is overwritten with per foot
-    [fx N, fy N, px m, mz N·m] (row 0 right, row 1 left). J is the Jacobian of the foot's material
-    point at the penetration centroid.
+    toe (2, 4, 2), hinge (2, 4), params (6,): ``FeetArrays``; fstate (4, 9) ``friction_state``
+    (advanced by the caller with ``_friction_advance``; its pending part is written). Q is *added
+    to*. wrench_out (2, 4) is overwritten with per foot [fx N, fy N, px m, mz N·m] (row 0 right,
+    row 1 left): the sums over the sole and the toe, px their force-weighted centre of pressure.
+    J is the Jacobian of the foot's material point at each penetration centroid (a toe's force
+    acts on the foot where it touches: ``gaitfd.contact.toe``).
     """
-    for i in range(foot_seg.shape[0]):
+    nf = foot_seg.shape[0]
+    for i in range(nf):
         f = foot_seg[i]
-        fx, fy, cx, cy, A, vcn, vct = _foot_wrench_core(
-            poly[i], params, fstate[i], origin[f, 0], origin[f, 1], theta[f], vorigin[f, 0],
-            vorigin[f, 1], omega[f])
+        ox, oy, th = origin[f, 0], origin[f, 1], theta[f]
+        vx, vy, om = vorigin[f, 0], vorigin[f, 1], omega[f]
+        fx, fy, cx, cy, A, vcn, vct = _foot_wrench_core(poly[i], params, fstate[i], ox, oy, th,
+                                                        vx, vy, om)
+        sfx = sfy = smx = smz = 0.0
+        px = cx
         if fy > 0.0:
-            Q[0] += fx
-            Q[1] += fy
-            k = f
-            while k >= 0:
-                Q[2 + k] += (cx - origin[k, 0]) * fy - (cy - origin[k, 1]) * fx
-                k = parent[k]
-            wrench_out[i, 0] = fx
-            wrench_out[i, 1] = fy
-            wrench_out[i, 2] = cx
-            wrench_out[i, 3] = -cy * fx
+            _apply(parent, origin, f, fx, fy, cx, cy, Q)
+            sfx, sfy, smx, smz = fx, fy, cx * fy, -cy * fx
+        if toe[i, 1, 0] > 0.0:
+            t = _toe_frame(hinge[i], ox, oy, th, vx, vy, om)
+            fx, fy, cx, cy, A, vcn, vct = _foot_wrench_core(toe[i], params, fstate[nf + i],
+                                                            t[0], t[1], t[2], t[3], t[4], t[5])
+            if fy > 0.0:
+                _apply(parent, origin, f, fx, fy, cx, cy, Q)
+                px = (smx + cx * fy) / (sfy + fy) if sfy > 0.0 else cx
+                sfx += fx
+                sfy += fy
+                smz -= cy * fx
+        if sfy > 0.0:
+            wrench_out[i, 0] = sfx
+            wrench_out[i, 1] = sfy
+            wrench_out[i, 2] = px
+            wrench_out[i, 3] = smz
         else:
             for c in range(4):
                 wrench_out[i, c] = 0.0
 
 
-
 @njit(cache=True)
-def _contact_series(parent, theta, origin, omega, vorigin, seg, poly, params, W_out):
+def _contact_series(parent, theta, origin, omega, vorigin, seg, poly, toe, hinge, params, W_out):
     """Per sample i the report W_out[i] (2, 4) of both feet along precomputed frames (theta (m,
     nseg), origin (m, nseg, 2), omega (m, nseg), vorigin (m, nseg, 2), e.g. ``frame_trajectory``),
     each sample stateless (stick-slip anchored where the foot is, as the façade's default)."""
@@ -132,8 +158,8 @@ def _contact_series(parent, theta, origin, omega, vorigin, seg, poly, params, W_
     fs = friction_state()
     for i in range(theta.shape[0]):
         _friction_reset(fs, theta[i], origin[i], seg)
-        _add_contact_forces(parent, theta[i], origin[i], omega[i], vorigin[i], seg, poly, params,
-                            fs, Q, W_out[i])
+        _add_contact_forces(parent, theta[i], origin[i], omega[i], vorigin[i], seg, poly, toe,
+                            hinge, params, fs, Q, W_out[i])
 
 
 def contact_series(model: Model, feet: Feet | FeetArrays, Z, ZD) -> np.ndarray:
@@ -142,7 +168,8 @@ def contact_series(model: Model, feet: Feet | FeetArrays, Z, ZD) -> np.ndarray:
     fa = _arrays(model, feet)
     theta, origin, omega, vorigin = frame_trajectory(model, Z, ZD)
     W = np.empty((theta.shape[0], 2, 4))
-    _contact_series(model.parent, theta, origin, omega, vorigin, fa.seg, fa.poly, fa.params, W)
+    _contact_series(model.parent, theta, origin, omega, vorigin, fa.seg, fa.poly, fa.toe, fa.hinge,
+                    fa.params, W)
     return W
 
 
@@ -170,6 +197,9 @@ def _arrays(model: Model, feet) -> FeetArrays:
             raise ValueError(f"feet.poly: shape {feet.poly.shape}, expected (2, npoly, 2)")
         if feet.params.shape != (N_PARAMS,):
             raise ValueError(f"feet.params: shape {feet.params.shape}, expected ({N_PARAMS},)")
+        if feet.toe.shape != (2, 4, 2) or feet.hinge.shape != (2, 4):
+            raise ValueError(f"feet.toe, feet.hinge: shapes {feet.toe.shape}, {feet.hinge.shape}, "
+                             "expected (2, 4, 2), (2, 4)")
         if feet.seg.shape != (2,) or np.any(feet.seg < 0) or np.any(feet.seg >= model.nseg):
             raise ValueError(f"feet.seg: {feet.seg} is not two segment indices of the model")
         return feet
@@ -220,8 +250,8 @@ def _forces(model: Model, feet, z, zd, fstate):
     fs = _fresh_state(fa, theta, origin, fstate)
     Q = np.zeros(model.ndof)
     W = np.empty((2, 4))
-    _add_contact_forces(model.parent, theta, origin, omega, vorigin, fa.seg, fa.poly, fa.params,
-                        fs, Q, W)
+    _add_contact_forces(model.parent, theta, origin, omega, vorigin, fa.seg, fa.poly, fa.toe,
+                        fa.hinge, fa.params, fs, Q, W)
     return W, Q
 
 
@@ -245,11 +275,11 @@ def contact_derivatives(model: Model, feet: Feet | FeetArrays, z, zd,
     fs = _fresh_state(fa, theta, origin, fstate)
     n = model.ndof
     W = np.empty((2, 4))
-    G = np.empty((2, 4, 6))
+    G = np.empty((4, 4, 6))
     dW_dz = np.empty((2, 4, n))
     dW_dzd = np.empty((2, 4, n))
     dQ_dz = np.zeros((n, n))
     dQ_dzd = np.zeros((n, n))
-    _contact_derivatives(model.parent, theta, origin, omega, vorigin, fa.seg, fa.poly, fa.params,
-                         fs, W, G, dW_dz, dW_dzd, dQ_dz, dQ_dzd)
+    _contact_derivatives(model.parent, theta, origin, omega, vorigin, fa.seg, fa.poly, fa.toe,
+                         fa.hinge, fa.params, fs, W, G, dW_dz, dW_dzd, dQ_dz, dQ_dzd)
     return ContactDerivatives(dW_dz, dW_dzd, dQ_dz, dQ_dzd)

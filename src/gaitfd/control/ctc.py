@@ -56,7 +56,7 @@ def _interp_row(t0, h, table, t, out):
 def ctc_residual(t, z, zd, zdd, params, ws, r):
     """r = M z̈ − Q − Q_contact − B u(t, z, ż) with the CTC torques u (see module docstring).
 
-    params = (parent, joint, mass, com, inertia, g, foot_seg, poly, cpar, sel, w, cp, cv, kp,
+    params = (parent, joint, mass, com, inertia, g, foot_seg, poly, toe, hinge, cpar, sel, w, cp, cv, kp,
               t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max, grf_ramp,
               trunk_max, base_max)
     ws     = ctc_workspace(...) (status, M, Q, u, dws, wrench, ...).
@@ -66,7 +66,7 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
     squares  min ‖W^½ (D z̈ − c)‖²  s.t.  M[:3] z̈ = Q[:3]  (c = ŷ* − A ż), a (14 + 3)² KKT system,
     after which u = (M z̈ − Q)[3:]. For case 1 the joint rows are met exactly (eq. 8).
     """
-    (parent, joint, mass, com, inertia, g, foot_seg, poly, cpar, sel, w, cp, cv, kp,
+    (parent, joint, mass, com, inertia, g, foot_seg, poly, toe, hinge, cpar, sel, w, cp, cv, kp,
      t0, h, zref, zdref, zddref, y2ref, y2dref, n2, u_max, f_max, grf_ramp, trunk_max, base_max) = params
     (status, M, Q, u, dws, wrench, K, piv, rhs, sol, zr, zdr, zddr, y2r, y2dr, fgrad, dWdz,
      dWdzd, dQdz, dQdzd, Ja, y2, dy2z, dy2zd, c2, fstate) = ws
@@ -77,7 +77,8 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
     _mass_bias(parent, joint, mass, com, inertia, z, zd, g, dws, M, Q)
     theta, origin, omega, vorigin = dws[0], dws[1], dws[2], dws[3]
     _friction_advance(fstate, t, theta, origin, foot_seg)
-    _add_contact_forces(parent, theta, origin, omega, vorigin, foot_seg, poly, cpar, fstate, Q,
+    _add_contact_forces(parent, theta, origin, omega, vorigin, foot_seg, poly, toe, hinge, cpar,
+                        fstate, Q,
                         wrench)
     _interp_row(t0, h, zref, t, zr)
     _interp_row(t0, h, zdref, t, zdr)
@@ -98,7 +99,8 @@ def ctc_residual(t, z, zd, zdd, params, ws, r):
             for j in range(nd):
                 dQdz[i, j] = 0.0
                 dQdzd[i, j] = 0.0
-        _contact_derivatives(parent, theta, origin, omega, vorigin, foot_seg, poly, cpar, fstate,
+        _contact_derivatives(parent, theta, origin, omega, vorigin, foot_seg, poly, toe, hinge,
+                             cpar, fstate,
                              wrench, fgrad, dWdz, dWdzd, dQdz, dQdzd)
         for f in range(foot_seg.shape[0]):
             s = foot_seg[f]
@@ -197,7 +199,7 @@ def ctc_workspace(model, ny1: int = 14, n2: int = 0) -> tuple:
     z = np.zeros
     return (z(4), z((nd, nd)), z(nd), z(nd - 3), dynamics_workspace(model), z((2, 4)),
             z((nk, nk)), z(nk, np.int64), z(nk), z(nk), z(nd), z(nd), z(nd), z(N_GRF), z(N_GRF),
-            z((2, 4, 6)), z((2, 4, nd)), z((2, 4, nd)), z((nd, nd)), z((nd, nd)), z((2, nd)),
+            z((4, 4, 6)), z((2, 4, nd)), z((2, 4, nd)), z((nd, nd)), z((nd, nd)), z((2, nd)),
             z(N_GRF), z((N_GRF, nd)), z((N_GRF, nd)), z(N_GRF), friction_state())
 
 

@@ -126,16 +126,17 @@ def contact_workspace(model: Model) -> tuple:
 def contact_pd_residual(t, z, zd, zdd, params, ws, r):
     """:func:`pd_residual` plus both feet's volumetric ground contact (gaitfd.contact).
 
-    params = pd params + (foot_seg, poly, contact_params, f_max) — see :func:`contact_pd_params`;
+    params = pd params + (foot_seg, poly, toe, hinge, contact_params, f_max) — see :func:`contact_pd_params`;
     ws = :func:`contact_workspace` (ws[5] holds the feet's [fx, fy, px, mz] at the last call).
     Flags status 1 when max |u| > u_max, 2 when a foot's normal force exceeds f_max (N).
     """
     (parent, joint, mass, com, inertia, g, kp, kd, zref, ff_t, ff, u_max,
-     foot_seg, poly, cpar, f_max) = params
+     foot_seg, poly, toe, hinge, cpar, f_max) = params
     status, M, Q, u, dws, wrench, fstate = ws
     _mass_bias(parent, joint, mass, com, inertia, z, zd, g, dws, M, Q)
     _friction_advance(fstate, t, dws[0], dws[1], foot_seg)
-    _add_contact_forces(parent, dws[0], dws[1], dws[2], dws[3], foot_seg, poly, cpar, fstate, Q,
+    _add_contact_forces(parent, dws[0], dws[1], dws[2], dws[3], foot_seg, poly, toe, hinge, cpar,
+                        fstate, Q,
                         wrench)
     _table_force(ff_t, ff, t, Q)
     umax = _pd_actuation(kp, kd, zref, z, zd, u)
@@ -163,4 +164,5 @@ def contact_pd_params(model: Model, feet, kp=0.0, kd=0.0, z_ref=None, ff_t=None,
     f_max = float(f_max_bw) * model.total_mass * model.gravity
     return (*pd_params(model, kp, kd, z_ref, ff_t, ff, u_max),
             np.ascontiguousarray(fa.seg, dtype=np.int64), np.ascontiguousarray(fa.poly, float),
+            np.ascontiguousarray(fa.toe, float), np.ascontiguousarray(fa.hinge, float),
             np.ascontiguousarray(fa.params, float), f_max)

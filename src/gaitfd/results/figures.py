@@ -50,8 +50,13 @@ def feet_figure(path: Path, model, feet) -> Path:
     for f in ("r", "l"):
         shp = feet.shape(f)
         sole = shp.sole(200)
-        data[f] = (shp.x, shp.y, sole[:, 0], sole[:, 1])
         marks[f] = {"heel": tuple(pts[f"{f}_heel"]), "toe": tuple(pts[f"{f}_toe"]), "ankle": (0.0, 0.0)}
+        if shp.toe_m > 0:       # the toe plate, drawn in line with the sole (the foot dorsiflexed)
+            hx, hy, beta = shp.hinge()[:3]
+            tip = (hx + shp.toe_m * np.cos(beta), hy + shp.toe_m * np.sin(beta))
+            sole = np.vstack([sole, tip])
+            marks[f][f"toe tip (hinged, ratio {shp.toe_ratio:.2f})"] = tip
+        data[f] = (shp.x, shp.y, sole[:, 0], sole[:, 1])
     return plot_feet_boundaries(path, data, marks)
 
 

@@ -1,0 +1,135 @@
+"""The toes: a contact plate hinged where the sole ends (beyond the paper).
+
+Marker sets that put the foot's toe landmark on the metatarsal heads (Plug-in Gait's TOE, CGM's,
+ISB's FM1/FM5) end the model's rigid foot there, where a real foot bends. At push-off the real toes
+stay on the ground while the heel rises; the rigid foot balances on its front edge instead, leaves
+the ground early and cannot carry its measured load. Here each foot may carry a toe: a thin plate
+``toe_m`` long whose bottom edge starts at the hinge (the sole's end, x̄ₑ, ȳₑ), pointing along the
+sole's heel → toe line (angle β in the foot frame). Its absolute angle is a smooth function of the
+foot's, u = θ_foot + β (0: sole line horizontal):
+
+    θ_toe = g(u) = ½(1 + κ) u + ½(1 − κ) √(u² + ε²)      (κ = ``toe_ratio``)
+
+i.e. the toe turns with the foot (g → u) when it dorsiflexes and follows only κ of its
+plantarflexion (g → κ u) when the heel rises; ε smooths the switch over a few degrees (at u = 0
+the toe is tilted up by ½(1 − κ) ε, under 1°). The toe is
+massless and its contact force is carried to the foot where it acts (so the toe's joint transmits
+the moment: a shoe's bending stiffness, or the toe flexors). κ comes from the walk:
+:func:`toes_from_walk` sets it so that the toe leaves the ground when the plates say the foot does.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+EPS_RAD = 0.03          # g's smoothing (rad)
+THICKNESS_M = 0.02      # the plate's height (it never penetrates that deep)
+TOE_FRACTION = 0.35     # toe length / heel-to-metatarsal-heads length (toes ≈ 26 % of a foot)
+MIN_LIFT_M = 0.005      # a toe when the sole's end is this high at the measured toe-offs (median)
+PUSH_OFF_RAD = math.radians(-20.0)   # a toe-off counts when the sole line is plantarflexed beyond
+LOAD_BW = 0.02          # a foot is loaded above this fraction of body weight (as contact_timing)
+
+
+def toe_plate(length_m: float) -> np.ndarray:
+    """(4, 2) m the toe plate (CCW rectangle, origin at the hinge, x̄ along the toe); zeros when
+    length_m is 0 (no toe)."""
+    if not length_m > 0:
+        return np.zeros((4, 2))
+    L, T = float(length_m), THICKNESS_M
+    return np.array([[0.0, 0.0], [L, 0.0], [L, T], [0.0, T]])
+
+
+def toe_hinge(x: np.ndarray, y: np.ndarray, ratio: float) -> np.ndarray:
+    """(4,) [x̄ₑ m, ȳₑ m, β rad, κ] of a sole through the knots (x, y) (heel → toe)."""
+    return np.array([x[-1], y[-1], math.atan2(y[-1] - y[0], x[-1] - x[0]), float(ratio)])
+
+
+@njit(cache=True)
+def _toe_frame(hinge, ox, oy, th, vx, vy, om):
+    """The toe frame's pose and velocity from the foot's: (ox, oy, th, vx, vy, om) of the toe,
+    then (rx, ry) the hinge's offset from the ankle (m, world axes), g' and g'' (see the module)."""
+    hx = hinge[0]
+    hy = hinge[1]
+    kap = hinge[3]
+    c = math.cos(th)
+    s = math.sin(th)
+    rx = c * hx - s * hy
+    ry = s * hx + c * hy
+    u = th + hinge[2]
+    sq = math.sqrt(u * u + EPS_RAD * EPS_RAD)
+    g = 0.5 * (1.0 + kap) * u + 0.5 * (1.0 - kap) * sq
+    g1 = 0.5 * (1.0 + kap) + 0.5 * (1.0 - kap) * u / sq
+    g2 = 0.5 * (1.0 - kap) * EPS_RAD * EPS_RAD / (sq * sq * sq)
+    return ox + rx, oy + ry, g, vx - om * ry, vy + om * rx, g1 * om, rx, ry, g1, g2
+
+
+@njit(cache=True)
+def _toe_chain(gt, om, rx, ry, g1, g2, gf):
+    """gf (4, 6) := gt (4, 6) (partials w.r.t. the toe frame's [ox, oy, th, vx, vy, om]) chained to
+    the foot frame's (see ``_toe_frame``)."""
+    for r in range(4):
+        a0, a1, a2, a3, a4, a5 = gt[r, 0], gt[r, 1], gt[r, 2], gt[r, 3], gt[r, 4], gt[r, 5]
+        gf[r, 0] = a0
+        gf[r, 1] = a1
+        gf[r, 2] = -ry * a0 + rx * a1 + g1 * a2 - om * rx * a3 - om * ry * a4 + g2 * om * a5
+        gf[r, 3] = a3
+        gf[r, 4] = a4
+        gf[r, 5] = -ry * a3 + rx * a4 + g1 * a5
+
+
+def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray]) -> tuple[dict, dict]:
+    """({side: (toe_m, toe_ratio)} or {} when the soles need no toes, report).
+
+    time (n,) s, z (n, 14) the captured motion, fy {side: (n,) N} the measured vertical forces.
+    The hinge is the model's toe point, on the heel → toe line of the default sole (which has no
+    front curl when it has a toe). At each measured toe-off with the sole line
+    plantarflexed beyond PUSH_OFF_RAD the hinge's height y_H is read; if their median over both
+    feet is below MIN_LIFT_M the sole already reaches the ground as long as the plates are loaded
+    (the toe landmark is the toe tip) and no toe is added. Otherwise each toe is TOE_FRACTION of the
+    heel-to-hinge length L_f, and κ (per foot, the median over its toe-offs, clipped to 0–1) makes
+    the toe's tip touch the ground at the toe-off: y_H + L sin(κ u) = 0.
+    """
+    from ..model.kinematics import frames
+
+    bw = model.total_mass * model.gravity
+    names = list(model.point_names)
+    events, hinges = {}, {}
+    for side in ("r", "l"):
+        seg = model.feet[side]
+        heel = model.point_local[names.index(f"{side}_heel")]
+        tip = model.point_local[names.index(f"{side}_toe")]
+        hinges[side] = toe_hinge(np.array([heel[0], tip[0]]), np.array([heel[1], tip[1]]), 1.0)
+        hx, hy, beta = hinges[side][:3]
+        on = np.asarray(fy[side]) > LOAD_BW * bw
+        falls = np.flatnonzero(on[:-1] & ~on[1:]) + 1
+        rows = []
+        for i in falls:
+            th, o = frames(model, z[i])
+            u = th[seg] + beta
+            if u < PUSH_OFF_RAD:
+                rows.append((float(o[seg, 1] + math.sin(th[seg]) * hx + math.cos(th[seg]) * hy), float(u)))
+        events[side] = rows
+    lifts = [y for rows in events.values() for y, _ in rows]
+    report = {"toe_offs": {s: [{"hinge_height_m": y, "sole_angle_deg": math.degrees(u)} for y, u in r]
+                           for s, r in events.items()}}
+    if not lifts or float(np.median(lifts)) < MIN_LIFT_M:
+        report["toes"] = False
+        report["why"] = (f"the sole's end is within {1000 * MIN_LIFT_M:.0f} mm of the ground at the "
+                         "measured toe-offs" if lifts else "no measured push-off")
+        return {}, report
+    toes, ratios = {}, {}
+    for side in ("r", "l"):
+        heel_x = model.point_local[names.index(f"{side}_heel")][0]
+        length = TOE_FRACTION * float(hinges[side][0] - heel_x)
+        ks = [float(np.clip(-math.asin(min(max(y, 0.0) / length, 1.0)) / u, 0.0, 1.0))
+              for y, u in events[side]]
+        ratios[side] = float(np.median(ks)) if ks else None
+        toes[side] = length
+    known = [k for k in ratios.values() if k is not None]
+    out = {s: (toes[s], ratios[s] if ratios[s] is not None else float(np.median(known))) for s in toes}
+    report["toes"] = True
+    report.update({s: {"toe_m": v[0], "toe_ratio": v[1]} for s, v in out.items()})
+    return out, report
