@@ -7,11 +7,13 @@ sole does there is not what it does in a simulation, where the controller, the u
 the feet interact. Here every candidate is simulated (case 2, the given weights, the tuning
 windows) and scored, dimensionless, per window:
 
-    cost = RMSE / 1 cm + vertical GRF RMSE / (5 % BW) + horizontal GRF RMSE / (5 % BW)
+    cost = RMSE / 1 cm + 5 × max(0, RMSE − 1 cm) / 1 cm
+           + vertical GRF RMSE / (5 % BW) + horizontal GRF RMSE / (5 % BW)
            + mean |contact timing error| / 20 ms + 0.5 × (missed + extra contact events)
            + mean stance slip / 5 mm   (stick-slip friction only)
 
-(GRF RMSE against the plates' forces, both feet pooled; contact timing of the simulated feet
+(the tracking must stay within its target: beyond RMSE_CAP_M it costs CAP_SLOPE times more; GRF
+RMSE against the plates' forces, both feet pooled; contact timing of the simulated feet
 against the plates, ``gaitfd.analysis.contact_timing``: a foot that lands early or scuffs the
 ground in swing costs; stance slip: ``gaitfd.analysis.metrics.stance_slip`` per stance, charged
 only when the law can hold a foot — with stick-slip friction a low μ that lets the feet slide to
@@ -32,7 +34,7 @@ import numpy as np
 
 from ..analysis.contact_timing import TOLERANCE_S, contact_timing
 from ..analysis.metrics import point_rmse, stance_slip
-from ..contact.foot import N_KNOTS, Feet, FootShape
+from ..contact.foot import N_KNOTS, Feet
 from ..simulate import Reference, simulate_case
 from .cmaes import CMAConfig, CMAES
 from .optimize import OptimizeResult, minimize
@@ -46,6 +48,7 @@ GENERATIONS, POPSIZE = 30, 12
 SCALES = (0.01, 0.05, 0.05)  # m, body weights, body weights
 SLIP_SCALE = 0.005           # m of stance slip per stance (issue 11's target) that costs 1
 FAIL_BASE, FAIL_SLOPE = 20.0, 40.0
+RMSE_CAP_M, CAP_SLOPE = 0.01, 5.0   # m; extra cost per cm of RMSE beyond the cap
 EVENT_COST = 0.5             # per contact event missed or added (a foot that scuffs in swing: 2)
 N_X = 2 * N_KNOTS + 3
 
@@ -57,7 +60,7 @@ def feet_from_x(start: Feet, x) -> Feet:
     dy = 0.01 * x[:2 * N_KNOTS].reshape(2, N_KNOTS)
     p = start.params
     params = replace(p, k_h=p.k_h * float(np.exp(x[-3])), a_h=p.a_h * float(np.exp(x[-2])), mu_f=float(x[-1]))
-    return Feet(FootShape(start.r.x, start.r.y + dy[0]), FootShape(start.l.x, start.l.y + dy[1]), params)
+    return Feet(start.r.with_ordinates(start.r.y + dy[0]), start.l.with_ordinates(start.l.y + dy[1]), params)
 
 
 def bounds(start: Feet) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -83,14 +86,16 @@ class LoopFeetObjective:
     def metrics(self, x, i: int) -> dict:
         """rmse_m, vertical/horizontal GRF RMSE (% BW), completed, the fraction of the window left."""
         ref, meas = self.refs[i], self.measured[i]
-        res = simulate_case(self.model, ref, feet_from_x(self.start, x), 2, self.weights, warmup=False)
+        feet = feet_from_x(self.start, x)
+        res = simulate_case(self.model, ref, feet, 2, self.weights, warmup=False)
         n = res.traj.t.shape[0]
         err = res.wrench[:, :, :2] - meas[:n]
         rms = lambda a: float(np.sqrt(np.mean(np.square(a))))
         ct = contact_timing(res.traj.t, res.wrench[:, :, 1], meas[:n, :, 1], self.bw)
         errs = [abs(e) for f in ("r", "l") for e in ct[f]["heel_strike_error_s"] + ct[f]["toe_off_error_s"]
                 if e is not None]
-        slips = [v for per in stance_slip(self.model, res.traj.t, res.traj.z, res.traj.zd, res.wrench).values()
+        slips = [v for per in stance_slip(self.model, res.traj.t, res.traj.z, res.traj.zd, res.wrench,
+                                                   feet).values()
                  for v in per]
         return {"rmse_m": point_rmse(self.model, ref.z, res.traj.z), "vertical_pct_bw": 100 * rms(err[:, :, 1]) / self.bw,
                 "horizontal_pct_bw": 100 * rms(err[:, :, 0]) / self.bw, "completed": bool(res.completed),
@@ -107,7 +112,8 @@ class LoopFeetObjective:
         if not m["completed"]:
             return FAIL_BASE + FAIL_SLOPE * m["left"]
         s_rmse, s_v, s_h = SCALES
-        return (m["rmse_m"] / s_rmse + m["vertical_pct_bw"] / (100 * s_v) + m["horizontal_pct_bw"] / (100 * s_h)
+        return (m["rmse_m"] / s_rmse + CAP_SLOPE * max(0.0, m["rmse_m"] - RMSE_CAP_M) / s_rmse
+                + m["vertical_pct_bw"] / (100 * s_v) + m["horizontal_pct_bw"] / (100 * s_h)
                 + m["timing_mean_abs_s"] / TOLERANCE_S + EVENT_COST * m["timing_bad_events"]
                 + (m["stance_slip_m"] / SLIP_SCALE if self.charges_slip else 0.0))
 
@@ -116,7 +122,9 @@ class LoopFeetObjective:
 
     def fingerprint(self) -> str:
         h = np.concatenate([np.r_[r.t[[0, -1]], r.z[0], r.z[-1]] for r in self.refs]
-                           + [self.start.r.y, self.start.l.y, self.start.params.as_array()]
+                           + [self.start.r.y, self.start.l.y, self.start.params.as_array(),
+                              [self.start.r.toe_m, self.start.r.toe_ratio, self.start.l.toe_m,
+                               self.start.l.toe_ratio]]
                            + ([self.weights] if self.weights is not None else []))
         return f"feetloop:{self.model.total_mass:.6f}:{np.round(h, 9).tobytes().hex()[:64]}"
 
@@ -140,7 +148,7 @@ class LoopFeetCalibration:
     def summary(self) -> dict:
         p = self.feet.params
         return {"method": "loop", "objective": self.cost, "start_objective": self.start_cost,
-                "objective_terms": "RMSE / 1 cm + vertical GRF RMSE / 5 % BW + horizontal GRF RMSE / 5 % BW + mean |contact timing error| / 20 ms + 0.5 per missed or extra contact event"
+                "objective_terms": "RMSE / 1 cm + 5 × (RMSE − 1 cm) / 1 cm beyond 1 cm + vertical GRF RMSE / 5 % BW + horizontal GRF RMSE / 5 % BW + mean |contact timing error| / 20 ms + 0.5 per missed or extra contact event"
                 + (" + mean stance slip / 5 mm" if p.stiction_m > 0 else "") + ", per window",
                 "start": self.start_metrics, "calibrated": self.metrics,
                 "contact_params": {"k_h": p.k_h, "h": p.h, "a_h": p.a_h, "mu_f": p.mu_f, "v_s": p.v_s,
