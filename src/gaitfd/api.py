@@ -38,7 +38,7 @@ def _feet(feet, spec, subject):
     if isinstance(feet, Feet):
         return feet, "given"
     path = Path(feet) if feet is not None else spec.calibration_feet
-    return (read_feet_toml(path), str(path)) if path else (default_feet(subject.model, toes=subject.toes), "default")
+    return (read_feet_toml(path), str(path)) if path else (default_feet(subject.model, ends=subject.sole_ends), "default")
 
 
 def _weights(weights, spec):

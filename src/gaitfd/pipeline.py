@@ -76,7 +76,7 @@ def cmd_tune_weights(args, rep) -> int:
     subject, inv = prepare(args, rep, trial, checked)
     if feet is None:
         rep.info("gaitfd: warning: no calibrated feet (--feet or the trial's [calibration] feet): using default soles")
-        feet = default_feet(subject.model, toes=subject.toes)
+        feet = default_feet(subject.model, ends=subject.sole_ends)
     summary = {"trial": trial.spec.name, "window": {"start_s": subject.window[0], "end_s": subject.window[1]},
                "feet_file": str(feet_path) if feet_path else "default"}
     if getattr(args, "case", 2) == 3:
@@ -286,7 +286,7 @@ def simulate_all(args, rep, out, subject, inv, feet, weights, settings, extra_su
     from .contact.foot import default_feet
 
     if feet is None:
-        feet = default_feet(subject.model, toes=subject.toes)
+        feet = default_feet(subject.model, ends=subject.sole_ends)
     from .simulate import LossLimits
 
     lost = LossLimits(args.lost_trunk_deg, args.lost_base_m, args.lost_force_bw)

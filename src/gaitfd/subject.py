@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .contact.sole_height import soles_from_stance
+from .contact.foot import SoleEnds
+from .contact.sole_height import heels_from_strikes, soles_from_stance
 from .contact.toe import toes_from_walk
 from .errors import UserError
 from .io.data import MarkerData
@@ -51,7 +52,8 @@ class Subject:
     low-pass filtered; motion: spline of the filtered z (value/d1/d2 at any time);
     marker_rmse_m: per IK target (landmarks and markers) RMS residual, m; notes: warnings shown;
     inputs: how the input was read (heading, static pose, plates, window and why, mass check);
-    toes: {side: (toe_m, toe_ratio)} the toes the feet need (``gaitfd.contact.toe``; {}: none).
+    sole_ends: {side: ``SoleEnds``} the toes and heel rounding the walk asks of the default soles
+    ({}: none; ``gaitfd.contact.toe``, ``gaitfd.contact.sole_height``).
     """
 
     trial: Trial
@@ -67,7 +69,7 @@ class Subject:
     fixed_coords: tuple[str, ...] = ()
     notes: tuple[str, ...] = field(default_factory=tuple)
     inputs: dict = field(default_factory=dict)
-    toes: dict = field(default_factory=dict)
+    sole_ends: dict = field(default_factory=dict)
 
     @property
     def belt_speed_mps(self) -> float:
@@ -385,8 +387,11 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     motion = SplineTrajectory(t, z_f)
     fy = {f: np.nan_to_num(np.interp(t, forces.time, forces.feet[f][:, 1], left=0.0, right=0.0)) for f in forces.feet}
     model, soles = soles_from_stance(model, t, z_f, fy)
-    toes, inputs_toes = toes_from_walk(model, t, z_f, fy)
-    inputs = {**c.inputs, "soles_from_stance": soles, "toes": inputs_toes}
+    toes, toe_report = toes_from_walk(model, t, z_f, fy)
+    heels, heel_report = heels_from_strikes(model, t, z_f, fy)
+    ends = {f: SoleEnds(*toes.get(f, (0.0, 1.0)), *heels.get(f, (0.0, 0.0))) for f in ("r", "l")
+            if f in toes or f in heels}
+    inputs = {**c.inputs, "soles_from_stance": soles, "toes": toe_report, "heels": heel_report}
     for f, r in soles.items():
         if r["moved"] and max(abs(r["heel_shift_m"]), abs(r["toe_shift_m"])) > SOLE_SHIFT_WARN_M:
             msg = (f"{spec.path}: the {f} foot's sole sits {1000 * r['heel_shift_m']:+.0f} mm (heel) / "
@@ -394,4 +399,4 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
             warnings.warn(msg)
             notes.append(msg)
     return Subject(trial, model, mmap, forces, window, t, z_ik, z_f, motion,
-                   dict(zip(res.names, map(float, res.rmse_m))), tuple(fixed), tuple(notes), inputs, toes)
+                   dict(zip(res.names, map(float, res.rmse_m))), tuple(fixed), tuple(notes), inputs, ends)

@@ -6,7 +6,7 @@ import pytest
 
 from _contact_reference import reference_wrench, world_polygon
 from gaitfd.contact.foot import (
-    ContactParams, Feet, default_feet, feet_arrays, format_feet_toml, parse_feet_toml,
+    ContactParams, Feet, SoleEnds, default_feet, feet_arrays, format_feet_toml, parse_feet_toml,
 )
 from gaitfd.contact.friction import S0, _friction_reset, friction_state
 from gaitfd.contact.toe import EPS_RAD, _toe_frame, toe_hinge, toe_plate, toes_from_walk
@@ -18,10 +18,10 @@ from gaitfd.model.human import generic_human, standing_state
 from gaitfd.model.kinematics import frame_trajectory, frames, point_jacobian
 
 MODEL = generic_human()
-TOES = {"r": (0.06, 0.2), "l": (0.05, 0.6)}
-FEET = default_feet(MODEL, toes=TOES)
+TOES = {"r": SoleEnds(0.06, 0.2), "l": SoleEnds(0.05, 0.6)}
+FEET = default_feet(MODEL, ends=TOES)
 FA = feet_arrays(MODEL, FEET)
-FA_SS = feet_arrays(MODEL, default_feet(MODEL, ContactParams(stiction_m=1e-3), toes=TOES))
+FA_SS = feet_arrays(MODEL, default_feet(MODEL, ContactParams(stiction_m=1e-3), ends=TOES))
 
 
 def toe_pose(hinge, ox, oy, th, vx, vy, om):
@@ -66,7 +66,7 @@ def test_flat_toe_carries_the_closed_form_load():
     """κ = 0, foot plantarflexed 40°, hinge 3 mm deep: a toe of length L lying (nearly) flat has
     area L·d, so f_n = k_h (L d)^h; its centre of pressure is L/2 ahead of the hinge."""
     L, d = 0.06, 0.003
-    shape = default_feet(MODEL, toes={"r": (L, 0.0), "l": (L, 0.0)}).r
+    shape = default_feet(MODEL, ends={"r": SoleEnds(L, 0.0)}).r
     hinge = shape.hinge()
     th = np.deg2rad(-40) - hinge[2]
     hx, hy = hinge[:2]

@@ -3,11 +3,12 @@
 Design variables: the 10 sole ordinates ȳᵢ of each foot (20: right ȳ₁…ȳ₁₀, then left), at fixed
 abscissae x̄ᵢ equally spaced from the model's heel point to its toe point (the default sole's,
 ``gaitfd.contact.foot.default_foot_shape``). Bounds: around the straight heel–toe line of the
-default sole (the heel and toe points' height below the ankle: the footprint of the static standing
-pose, foot flat on the ground), ``below_m`` (default ``BELOW_M``) lower to ``above_m`` (``ABOVE_M``)
-higher. The sole may not reach more than a few millimetres below the standing footprint (soft
-tissue and shoe compression), but may rise anywhere (a foot that barely touches). The sole stays
-below the ankle (ȳ < 0) for any point in the bounds.
+default sole (the heel and toe points' height below the ankle: the footprint of the standing
+pose, foot flat on the ground, moved to the walk's foot-flat frames), raised by the heel's rounding
+that the walk's heel strikes ask for (``gaitfd.contact.foot.nominal_sole``), ``below_m`` (default
+``BELOW_M``) lower to ``above_m`` (``ABOVE_M``) higher. The sole may not reach more than a few
+millimetres below that line (soft tissue and shoe compression), but may rise anywhere (a foot that
+barely touches) up to TOP_M below the ankle.
 
 Why such a tight lower bound: along the reference motion the rigid-foot model cannot bend the shoe,
 so an unconstrained fit lowers the toe by centimetres and makes bumps to produce push-off forces at
@@ -61,7 +62,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
-from gaitfd.contact.foot import N_KNOTS, SIDES, ContactParams, Feet, FootShape, default_foot_shape
+from gaitfd.contact.foot import N_KNOTS, SIDES, ContactParams, Feet, FootShape, SoleEnds, nominal_sole
 from gaitfd.contact.toe import toe_hinge, toe_plate
 from gaitfd.contact.friction import friction_state
 from gaitfd.contact.volumetric import _add_contact_forces, _contact_series
@@ -70,6 +71,7 @@ from gaitfd.model.segments import Model
 
 BELOW_M = 0.003             # lower bound: this much below the default heel–toe line
 ABOVE_M = 0.02              # upper bound: this much above it
+TOP_M = 0.005               # … and at least this far below the ankle
 WEIGHTS = (1.0, 1.0, 10.0)        # normal N, tangential N, moment about the ankle N·m
 WEIGHTS_PAPER = (1.0, 1.0, 100.0)  # the paper's literal factor (see the module docstring)
 COMPONENTS = ("normal", "tangential", "moment")
@@ -99,32 +101,22 @@ class FeetBounds:
 
 
 def feet_bounds(model: Model, below_m: float = BELOW_M, above_m: float = ABOVE_M,
-                toes: dict | None = None) -> FeetBounds:
-    """Bounds of the 20 ordinates around each foot's default heel–toe line (see the module);
-    toes {side: (toe_m, toe_ratio)} (``Subject.toes``) carried by every candidate."""
+                ends: dict | None = None) -> FeetBounds:
+    """Bounds of the 20 ordinates around each foot's default heel–toe line (see the module), raised
+    by the heel's rounding of ends {side: ``SoleEnds``} (``Subject.sole_ends``), whose toes every
+    candidate carries."""
     if not (below_m > 0 and above_m > 0):
         raise ValueError("below_m and above_m must be > 0")
-    xs, nom = [], []
-    for side in SIDES:
-        d = default_foot_shape(model, side)
-        xs.append(np.array(d.x))
-        nom.append(np.interp(d.x, [d.x[0], d.x[-1]], _heel_toe(model, side)))
-    x, nominal = np.array(xs), np.array(nom)
-    if np.any(nominal + above_m >= 0.0):
-        raise ValueError("above_m would put the sole above the ankle")
+    e = [(ends or {}).get(side, SoleEnds()) for side in SIDES]
+    x, nominal = (np.array(a) for a in zip(*(nominal_sole(model, side, s) for side, s in zip(SIDES, e))))
+    if np.any(nominal - below_m >= -TOP_M):
+        raise ValueError("the sole's nominal line reaches the ankle")
     lower = (nominal - below_m).ravel()
-    upper = (nominal + above_m).ravel()
-    toe = np.array([(toes or {}).get(side, (0.0, 1.0)) for side in SIDES], float)
+    upper = np.minimum(nominal + above_m, -TOP_M).ravel()     # never above the ankle
+    toe = np.array([(s.toe_m, s.toe_ratio) for s in e], float)
     for a in (x, nominal, lower, upper, toe):
         a.setflags(write=False)
     return FeetBounds(x, nominal, lower, upper, toe)
-
-
-def _heel_toe(model: Model, side: str) -> tuple[float, float]:
-    names = list(model.point_names)
-    h = model.point_local[names.index(f"{side}_heel")][1]
-    t = model.point_local[names.index(f"{side}_toe")][1]
-    return float(h), float(t)
 
 
 def _sole_basis(x: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -284,7 +276,7 @@ def feet_objective(subject, inverse, *, params: ContactParams | None = None,
     """The calibration cost for a subject: reference motion and consistent wrenches in the
     window (``target``: foot → (m_all, 4) to fit other wrenches, e.g. synthetic ones)."""
     m = _window_samples(subject, inverse)
-    bounds = bounds if bounds is not None else feet_bounds(subject.model, toes=subject.toes)
+    bounds = bounds if bounds is not None else feet_bounds(subject.model, ends=subject.sole_ends)
     target = inverse.consistent if target is None else target
     tw = np.stack([np.asarray(target[s], float)[m] for s in SIDES], axis=1)
     return FeetObjective(subject.model, bounds, inverse.time[m], inverse.z[m], inverse.zd[m], tw,

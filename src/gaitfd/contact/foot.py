@@ -267,18 +267,30 @@ def feet_arrays(model: Model, feet: Feet) -> FeetArrays:
     return FeetArrays(seg, poly, feet.params.as_array(), toe, hinge)
 
 
-def default_foot_shape(model: Model, side: str, rounding_m: float = 0.005,
-                       toe: tuple[float, float] = (0.0, 1.0)) -> FootShape:
-    """A sensible uncalibrated sole from the model's heel and toe points.
+@dataclass(frozen=True)
+class SoleEnds:
+    """What the walk says about one sole's ends (beyond the paper; ``Subject.sole_ends``).
 
-    10 points equally spaced from the heel to the toe point; flat at the heel/toe height (linear
-    between them), curling up smoothly at both ends: ȳᵢ += rounding_m·uᵢ⁸ with u from −1 (heel) to
-    +1 (toe), i.e. 5 mm at the extreme points, 0.7 mm at the next ones, < 0.05 mm in the middle.
-    toe: (toe_m, toe_ratio) of the toe plate (default none; see ``gaitfd.contact.toe``); with a
-    toe the sole's front end does not curl up (the toe carries on from it, hinged on the line).
-    """
-    if side not in SIDES:
-        raise ValueError(f"side must be 'r' or 'l', got {side!r}")
+    toe_m m, toe_ratio: the toe plate (``gaitfd.contact.toe``; toe_m 0: none); heel_raise_m m,
+    heel_length_m m: the heel's rounding (``gaitfd.contact.sole_height.heels_from_strikes``): the
+    sole rises above the heel–toe line by heel_raise_m·(1 − s/heel_length_m)² over the heel_length_m
+    from its heel end (s: distance from the heel end along x̄)."""
+
+    toe_m: float = 0.0
+    toe_ratio: float = 1.0
+    heel_raise_m: float = 0.0
+    heel_length_m: float = 0.0
+
+    def heel_profile(self, s) -> np.ndarray:
+        """The heel's rise (m) above the heel–toe line at s (m) from the heel end."""
+        s = np.asarray(s, float)
+        if not (self.heel_raise_m > 0 and self.heel_length_m > 0):
+            return np.zeros_like(s)
+        return self.heel_raise_m * np.clip(1.0 - s / self.heel_length_m, 0.0, None) ** 2
+
+
+def heel_toe_line(model: Model, side: str) -> tuple[np.ndarray, np.ndarray]:
+    """(heel, toe) (2,) m each: the model's heel and toe points in the foot frame."""
     names = list(model.point_names)
     try:
         ih, it = names.index(f"{side}_heel"), names.index(f"{side}_toe")
@@ -287,20 +299,46 @@ def default_foot_shape(model: Model, side: str, rounding_m: float = 0.005,
     seg = model.feet[side]
     if model.point_seg[ih] != seg or model.point_seg[it] != seg:
         raise ValueError(f"{side}_heel / {side}_toe are not points of the {side} foot segment")
-    heel, tip = model.point_local[ih], model.point_local[it]
+    return np.array(model.point_local[ih], float), np.array(model.point_local[it], float)
+
+
+def nominal_sole(model: Model, side: str, ends: SoleEnds = SoleEnds()) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) (N_KNOTS,) m: the knots equally spaced from the heel to the toe point on the heel–toe
+    line, raised by the heel's rounding of ``ends``."""
+    heel, tip = heel_toe_line(model, side)
+    x = np.linspace(heel[0], tip[0], N_KNOTS)
+    y = np.interp(x, [heel[0], tip[0]], [heel[1], tip[1]]) + ends.heel_profile(x - x[0])
+    return x, y
+
+
+def default_foot_shape(model: Model, side: str, rounding_m: float = 0.005,
+                       ends: SoleEnds = SoleEnds()) -> FootShape:
+    """A sensible uncalibrated sole from the model's heel and toe points.
+
+    10 points equally spaced from the heel to the toe point; flat at the heel/toe height (linear
+    between them), curling up smoothly at both ends: ȳᵢ += rounding_m·uᵢ⁸ with u from −1 (heel) to
+    +1 (toe), i.e. 5 mm at the extreme points, 0.7 mm at the next ones, < 0.05 mm in the middle.
+    ends: the walk's toe and heel rounding (``SoleEnds``; default none): where the heel's rounding
+    rises above the curl, it is taken instead; with a toe the front end does not curl up (the toe
+    carries on from it, hinged on the line).
+    """
+    if side not in SIDES:
+        raise ValueError(f"side must be 'r' or 'l', got {side!r}")
+    heel, tip = heel_toe_line(model, side)
     x = np.linspace(heel[0], tip[0], N_KNOTS)
     u = np.linspace(-1.0, 1.0, N_KNOTS)
-    if toe[0] > 0:
+    if ends.toe_m > 0:
         u = np.minimum(u, 0.0)
-    y = np.interp(x, [heel[0], tip[0]], [heel[1], tip[1]]) + rounding_m * u ** 8
-    return FootShape(x, y, *toe)
+    line = np.interp(x, [heel[0], tip[0]], [heel[1], tip[1]])
+    y = line + np.maximum(rounding_m * u ** 8, ends.heel_profile(x - x[0]))
+    return FootShape(x, y, ends.toe_m, ends.toe_ratio)
 
 
-def default_feet(model: Model, params: ContactParams | None = None, toes: dict | None = None) -> Feet:
-    """Both default soles (``default_foot_shape``) with Table 1's contact parameters; toes:
-    {side: (toe_m, toe_ratio)} (e.g. ``Subject.toes``; default none)."""
-    toes = toes or {}
-    return Feet(*(default_foot_shape(model, s, toe=toes.get(s, (0.0, 1.0))) for s in SIDES),
+def default_feet(model: Model, params: ContactParams | None = None, ends: dict | None = None) -> Feet:
+    """Both default soles (``default_foot_shape``) with Table 1's contact parameters; ends:
+    {side: ``SoleEnds``} (``Subject.sole_ends``; default none)."""
+    ends = ends or {}
+    return Feet(*(default_foot_shape(model, s, ends=ends.get(s, SoleEnds())) for s in SIDES),
                 params if params is not None else ContactParams())
 
 

@@ -10,6 +10,14 @@ plate carries at least ``LOAD_BW`` body weight and the foot turns slower than ``
 foot-flat frames; in them the heel and the toe point must sit at the depth that the contact law
 (Table 1) needs to carry the median load on a flat sole of the foot's length. Each point is moved
 along the foot's ȳ axis by its median height error there.
+
+The heel's rounding (``heels_from_strikes``): the heel point lies under the heel marker, at the back
+of the calcaneus; a shoe's heel is rounded, so at a heel strike (foot dorsiflexed by u) the model's
+heel end reaches the ground well before the shoe does (8–19 mm deep at the plates' first load on
+the development corpus, 30–80 ms early). Per foot, at each measured heel strike with u > STRIKE_MIN_RAD
+the heel end's depth d below the ground is read; if their median is HEEL_MIN_DEPTH_M or more, the sole is raised by r(s) = 2d (1 − s/c)² over
+c = (4 − √8) d / sin u from its heel end (s along x̄), the parabola that just touches the ground at
+that heel strike (its lowest point, y_heel + s sin u + r(s), is 0), median over the strikes.
 """
 
 from __future__ import annotations
@@ -23,6 +31,11 @@ from ..model.segments import Model
 LOAD_BW = 0.3       # a foot-flat frame: the foot's plate carries at least this (body weights) …
 FLAT_RADPS = 0.5    # … and the foot turns slower than this (rad/s)
 MIN_FLAT_S = 0.05   # less foot-flat time than this (s): that foot is left as the static pose made it
+STRIKE_LOAD_BW = 0.02                 # a heel strike: the plate's load rises through this (as contact_timing)
+STRIKE_MIN_RAD = np.deg2rad(2.0)      # … with the sole line dorsiflexed more than this
+HEEL_MIN_DEPTH_M = 0.003              # a heel this deep at its strikes (median) needs rounding
+HEEL_RAISE_MAX_M = 0.03               # the heel end's rise is at most this …
+HEEL_LENGTH_MAX = 0.3                 # … over at most this fraction of the sole
 
 
 def flat_depth(load_n: float, length_m: float, params: ContactParams = ContactParams()) -> float:
@@ -58,3 +71,35 @@ def soles_from_stance(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[st
         report[f] = {"frames": int(flat.sum()), "moved": True, "depth_m": depth,
                      "heel_shift_m": float(shift[0]), "toe_shift_m": float(shift[1])}
     return model.replace(point_local=local), report
+
+
+def heels_from_strikes(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray]) -> tuple[dict, dict]:
+    """({side: (heel_raise_m, heel_length_m)} for the feet whose heel needs rounding, report); see
+    the module. time (n,) s, z (n, 14) the captured motion, fy {side: (n,) N} measured vertical
+    forces."""
+    names = list(model.point_names)
+    bw = model.total_mass * model.gravity
+    out, report = {}, {}
+    for f in ("r", "l"):
+        seg = model.feet[f]
+        heel = model.point_local[names.index(f"{f}_heel")]
+        tip = model.point_local[names.index(f"{f}_toe")]
+        beta = np.arctan2(tip[1] - heel[1], tip[0] - heel[0])
+        on = np.asarray(fy[f]) > STRIKE_LOAD_BW * bw
+        strikes = []
+        for i in np.flatnonzero(~on[:-1] & on[1:]) + 1:
+            theta, origin = frames(model, z[i])
+            u = theta[seg] + beta
+            y = points_world(model, z[i], np.array([seg]), heel[None])[0, 1]
+            strikes.append({"time_s": float(time[i]), "sole_angle_deg": float(np.rad2deg(u)), "heel_height_m": float(y)})
+        deep = [(max(0.0, -s["heel_height_m"]), np.deg2rad(s["sole_angle_deg"])) for s in strikes
+                if np.deg2rad(s["sole_angle_deg"]) > STRIKE_MIN_RAD]
+        report[f] = {"strikes": strikes}
+        if deep and np.median([d for d, _ in deep]) >= HEEL_MIN_DEPTH_M:
+            d = np.array([(d, u) for d, u in deep if d > 0])
+            raise_m = float(min(np.median(2.0 * d[:, 0]), HEEL_RAISE_MAX_M))
+            length = float(min(np.median((4.0 - np.sqrt(8.0)) * d[:, 0] / np.sin(d[:, 1])),
+                               HEEL_LENGTH_MAX * (tip[0] - heel[0])))
+            out[f] = (raise_m, length)
+            report[f].update(heel_raise_m=raise_m, heel_length_m=length)
+    return out, report
