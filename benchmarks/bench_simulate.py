@@ -9,7 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from gaitfd.contact.foot import default_feet, read_feet_toml
+from gaitfd.contact.foot import FootShape, default_feet, read_feet_toml
 from gaitfd.control.weights import read_weights_toml
 from gaitfd.inverse import run_inverse
 from gaitfd.io.trial import default_trial_path, load_trial, load_trial_spec
@@ -27,7 +27,9 @@ def main(repeats: int = 5) -> None:
     feet = read_feet_toml(spec.calibration_feet) if spec.calibration_feet else default_feet(subject.model)
     weights = read_weights_toml(spec.calibration_weights) if spec.calibration_weights else None
     stick = replace(feet, params=replace(feet.params, stiction_m=1e-3))
-    runs = [(1e-3, c, feet, "") for c in (1, 2, 3)] + [(1e-3, 2, stick, " stick-slip")] \
+    # the cost of a toe per foot (gaitfd.contact.toe), as the corpus trials have them
+    toes = replace(feet, r=FootShape(feet.r.x, feet.r.y, 0.07, 0.3), l=FootShape(feet.l.x, feet.l.y, 0.07, 0.3))
+    runs = [(1e-3, c, feet, "") for c in (1, 2, 3)] + [(1e-3, 2, stick, " stick-slip"), (1e-3, 2, toes, " with toes")] \
         + [(2e-3, c, feet, "") for c in (1, 2, 3)]
     ref, last_h = None, None
     for h, case, ft, label in runs:
