@@ -34,7 +34,7 @@ MIN_FLAT_S = 0.05   # less foot-flat time than this (s): that foot is left as th
 STRIKE_LOAD_BW = 0.02                 # a heel strike: the plate's load rises through this (as contact_timing)
 STRIKE_MIN_RAD = np.deg2rad(2.0)      # … with the sole line dorsiflexed more than this
 HEEL_MIN_DEPTH_M = 0.003              # a heel this deep at its strikes (median) needs rounding
-HEEL_RAISE_MAX_M = 0.03               # the heel end's rise is at most this …
+HEEL_RAISE_MAX_M = 0.03               # the heel end's rise is at most this (and half its depth below the ankle) …
 HEEL_LENGTH_MAX = 0.3                 # … over at most this fraction of the sole
 
 
@@ -97,7 +97,7 @@ def heels_from_strikes(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[s
         report[f] = {"strikes": strikes}
         if deep and np.median([d for d, _ in deep]) >= HEEL_MIN_DEPTH_M:
             d = np.array([(d, u) for d, u in deep if d > 0])
-            raise_m = float(min(np.median(2.0 * d[:, 0]), HEEL_RAISE_MAX_M))
+            raise_m = float(min(np.median(2.0 * d[:, 0]), HEEL_RAISE_MAX_M, -0.5 * heel[1]))
             length = float(min(np.median((4.0 - np.sqrt(8.0)) * d[:, 0] / np.sin(d[:, 1])),
                                HEEL_LENGTH_MAX * (tip[0] - heel[0])))
             out[f] = (raise_m, length)

@@ -28,6 +28,7 @@ from numba import njit
 EPS_RAD = 0.03          # g's smoothing (rad)
 THICKNESS_M = 0.02      # the plate's height (it never penetrates that deep)
 TOE_FRACTION = 0.35     # toe length / heel-to-metatarsal-heads length (toes ≈ 26 % of a foot)
+TOE_MAX_M = 0.15        # … and at most this (m)
 MIN_LIFT_M = 0.005      # a toe when the sole's end is this high at the measured toe-offs (median)
 PUSH_OFF_RAD = math.radians(-20.0)   # a toe-off counts when the sole line is plantarflexed beyond
 LOAD_BW = 0.02          # a foot is loaded above this fraction of body weight (as contact_timing)
@@ -123,13 +124,16 @@ def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndar
     toes, ratios = {}, {}
     for side in ("r", "l"):
         heel_x = model.point_local[names.index(f"{side}_heel")][0]
-        length = TOE_FRACTION * float(hinges[side][0] - heel_x)
+        length = min(TOE_FRACTION * float(hinges[side][0] - heel_x), TOE_MAX_M)
+        if not length > 0:
+            continue
         ks = [float(np.clip(-math.asin(min(max(y, 0.0) / length, 1.0)) / u, 0.0, 1.0))
               for y, u in events[side]]
         ratios[side] = float(np.median(ks)) if ks else None
         toes[side] = length
     known = [k for k in ratios.values() if k is not None]
-    out = {s: (toes[s], ratios[s] if ratios[s] is not None else float(np.median(known))) for s in toes}
+    out = {s: (toes[s], ratios[s] if ratios[s] is not None else float(np.median(known) if known else 1.0))
+           for s in toes}
     report["toes"] = True
     report.update({s: {"toe_m": v[0], "toe_ratio": v[1]} for s, v in out.items()})
     return out, report
