@@ -74,6 +74,23 @@ def reference_wrench(poly, params, ox, oy, th, vx, vy, om):
     return np.array([ft, fn, cx, cy, A, vcn, vct])
 
 
+def close(D, Dfd, rtol=2e-6):
+    """Exact derivatives D against finite differences Dfd, to rtol of the largest entry."""
+    scale = max(np.abs(Dfd).max(), 1e-12)
+    np.testing.assert_allclose(D, Dfd, rtol=rtol, atol=rtol * scale)
+
+
+def fd(fun, x, eps):
+    """Central finite differences of fun at x (step eps): the last axis indexes x."""
+    x = np.asarray(x, dtype=float)
+    cols = []
+    for k in range(x.size):
+        e = np.zeros_like(x)
+        e[k] = eps
+        cols.append((fun(x + e) - fun(x - e)) / (2 * eps))
+    return np.stack(cols, axis=-1)
+
+
 def circle_polygon(r, n, center=(0.0, 0.0), phase=0.0):
     """CCW n-gon inscribed in the circle of radius r."""
     a = phase + 2 * np.pi * np.arange(n) / n

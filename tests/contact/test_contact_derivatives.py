@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from _contact_reference import lowered_random_state
+from _contact_reference import close, fd, lowered_random_state
 from gaitfd.contact.foot import ContactParams, default_feet, feet_arrays
 from gaitfd.contact.derivatives import _foot_wrench_grad
 from gaitfd.contact.friction import S0, TH0, _friction_reset, friction_state
@@ -17,21 +17,6 @@ from gaitfd.model.kinematics import frames
 MODEL = generic_human()
 FEET = default_feet(MODEL)
 FA = feet_arrays(MODEL, FEET)
-
-
-def close(D, Dfd, rtol=2e-6):
-    scale = max(np.abs(Dfd).max(), 1e-12)
-    np.testing.assert_allclose(D, Dfd, rtol=rtol, atol=rtol * scale)
-
-
-def fd(fun, x, eps):
-    x = np.asarray(x, dtype=float)
-    cols = []
-    for k in range(x.size):
-        e = np.zeros_like(x)
-        e[k] = eps
-        cols.append((fun(x + e) - fun(x - e)) / (2 * eps))
-    return np.stack(cols, axis=-1)
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -4,7 +4,7 @@ Q = Σ Jᵀf, exact derivatives vs finite differences, the feet.toml keys, and �
 import numpy as np
 import pytest
 
-from _contact_reference import reference_wrench, world_polygon
+from _contact_reference import close, fd, reference_wrench, world_polygon
 from gaitfd.contact.foot import (
     ContactParams, Feet, SoleEnds, default_feet, feet_arrays, format_feet_toml, parse_feet_toml,
 )
@@ -105,20 +105,6 @@ def test_toe_forces_match_the_slow_route_and_Q_is_sum_of_J_transpose_f(seed):
         want = [fx, fy, mx / fy, mz] if fy > 0 else [0, 0, 0, 0]
         np.testing.assert_allclose(W[i], want, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(Q, Qref, rtol=1e-9, atol=1e-8)
-
-
-def close(D, Dfd, rtol=2e-6):
-    scale = max(np.abs(Dfd).max(), 1e-12)
-    np.testing.assert_allclose(D, Dfd, rtol=rtol, atol=rtol * scale)
-
-
-def fd(fun, x, eps):
-    cols = []
-    for k in range(x.size):
-        e = np.zeros_like(x)
-        e[k] = eps
-        cols.append((fun(x + e) - fun(x - e)) / (2 * eps))
-    return np.stack(cols, axis=-1)
 
 
 @pytest.mark.parametrize("fa", [FA, FA_SS], ids=["viscous", "stick-slip"])
