@@ -232,7 +232,8 @@ def _fresh_state(fa: FeetArrays, theta, origin, fstate):
 
 
 def contact_details(model: Model, feet: Feet | FeetArrays, z, zd, fstate=None) -> np.ndarray:
-    """(2, 7) per foot [fx N, fy N, cx m, cy m, A m², v_cn m/s, v_ct m/s] (0 off the ground)."""
+    """(2, 7) per foot's sole [fx N, fy N, cx m, cy m, A m², v_cn m/s, v_ct m/s] (0 off the
+    ground; a toe's share is not in it: see ``foot_wrenches``)."""
     fa = _arrays(model, feet)
     theta, origin, omega, vorigin = _kin(model, z, zd)
     fs = _fresh_state(fa, theta, origin, fstate)
