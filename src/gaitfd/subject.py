@@ -389,7 +389,7 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     model, soles = soles_from_stance(model, t, z_f, fy)
     toes, toe_report = toes_from_walk(model, t, z_f, fy)
     heels, heel_report = heels_from_strikes(model, t, z_f, fy)
-    ends = {f: SoleEnds(*toes.get(f, (0.0, 1.0)), *heels.get(f, (0.0, 0.0))) for f in ("r", "l")
+    ends = {f: SoleEnds(*toes.get(f, (0.0, 1.0, 0.0)), *heels.get(f, (0.0, 0.0))) for f in ("r", "l")
             if f in toes or f in heels}
     inputs = {**c.inputs, "soles_from_stance": soles, "toes": toe_report, "heels": heel_report}
     for f, r in soles.items():

@@ -9,7 +9,7 @@ from gaitfd.contact.foot import (
     ContactParams, Feet, SoleEnds, default_feet, feet_arrays, format_feet_toml, parse_feet_toml,
 )
 from gaitfd.contact.friction import S0, _friction_reset, friction_state
-from gaitfd.contact.toe import EPS_RAD, _toe_frame, toe_hinge, toe_plate, toes_from_walk
+from gaitfd.contact.toe import EPS_RAD, _toe_frame, heel_toe_angle, toe_plate, toes_from_walk
 from gaitfd.contact.volumetric import (
     contact_derivatives, contact_generalized_forces, foot_wrenches,
 )
@@ -18,7 +18,7 @@ from gaitfd.model.human import generic_human, standing_state
 from gaitfd.model.kinematics import frame_trajectory, frames, point_jacobian
 
 MODEL = generic_human()
-TOES = {"r": SoleEnds(0.06, 0.2), "l": SoleEnds(0.05, 0.6)}
+TOES = {"r": SoleEnds(0.06, 0.2), "l": SoleEnds(0.05, 0.6, -0.05)}
 FEET = default_feet(MODEL, ends=TOES)
 FA = feet_arrays(MODEL, FEET)
 FA_SS = feet_arrays(MODEL, default_feet(MODEL, ContactParams(stiction_m=1e-3), ends=TOES))
@@ -127,6 +127,7 @@ def test_toe_derivatives_vs_finite_differences(seed, fa):
 def test_feet_toml_round_trip_and_old_files_have_no_toe():
     back = parse_feet_toml(format_feet_toml(FEET))
     assert back == FEET and back.r.toe_m == 0.06 and back.l.toe_ratio == 0.6
+    assert back.l.toe_angle_rad == -0.05 and back.l.hinge()[2] == -0.05
     plain = default_feet(MODEL)
     text = format_feet_toml(plain)
     assert "toe_m" not in text
@@ -156,7 +157,7 @@ def synthetic_walk(kappa, lift_m, L_f):
     names = list(MODEL.point_names)
     heel = MODEL.point_local[names.index("r_heel")]
     tip = MODEL.point_local[names.index("r_toe")]
-    hinge = toe_hinge(np.array([heel[0], tip[0]]), np.array([heel[1], tip[1]]), 1.0)
+    hinge = np.array([tip[0], tip[1], heel_toe_angle(heel, tip)])
     ang = np.deg2rad(-50) - hinge[2]
     z[:, 2 + seg] += ang - theta[seg]
     th, o = frames(MODEL, z[0])
@@ -170,7 +171,8 @@ def test_kappa_makes_the_toe_tip_touch_at_the_measured_toe_off():
     t, z, fy = synthetic_walk(0.3, 0.02, None)
     toes, report = toes_from_walk(MODEL, t, z, fy)
     assert report["toes"]
-    L, k = toes["r"]
+    L, k, beta = toes["r"]
+    assert beta == heel_toe_angle(*MODEL.point_local[[list(MODEL.point_names).index(n) for n in ("r_heel", "r_toe")]])
     # y_H + L sin(κ u) = 0 at u = −50°
     assert 0.02 + L * np.sin(k * np.deg2rad(-50)) == pytest.approx(0.0, abs=1e-9)
     assert toes["l"][1] == k                   # no push-off of its own: the other foot's κ

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..analysis.contact_timing import TOLERANCE_S, contact_timing
 from ..analysis.metrics import point_rmse, stance_slip
-from ..contact.foot import N_KNOTS, Feet
+from ..contact.foot import N_KNOTS, TOE_KEYS, Feet
 from ..simulate import Reference, simulate_case
 from .cmaes import CMAConfig, CMAES
 from .optimize import OptimizeResult, minimize
@@ -123,8 +123,7 @@ class LoopFeetObjective:
     def fingerprint(self) -> str:
         h = np.concatenate([np.r_[r.t[[0, -1]], r.z[0], r.z[-1]] for r in self.refs]
                            + [self.start.r.y, self.start.l.y, self.start.params.as_array(),
-                              [self.start.r.toe_m, self.start.r.toe_ratio, self.start.l.toe_m,
-                               self.start.l.toe_ratio]]
+                              [getattr(s, k) for s in (self.start.r, self.start.l) for k in TOE_KEYS]]
                            + ([self.weights] if self.weights is not None else []))
         return f"feetloop:{self.model.total_mass:.6f}:{np.round(h, 9).tobytes().hex()[:64]}"
 

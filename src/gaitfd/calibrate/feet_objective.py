@@ -63,7 +63,7 @@ import numpy as np
 from numba import njit
 
 from gaitfd.contact.foot import N_KNOTS, SIDES, ContactParams, Feet, FootShape, SoleEnds, nominal_sole
-from gaitfd.contact.toe import toe_hinge, toe_plate
+from gaitfd.contact.toe import toe_plate
 from gaitfd.contact.friction import friction_state
 from gaitfd.contact.volumetric import _add_contact_forces, _contact_series
 from gaitfd.model.kinematics import frame_trajectory
@@ -85,7 +85,7 @@ COMPONENTS = ("normal", "tangential", "moment")
 class FeetBounds:
     """x (2, 10) m fixed abscissae per foot (rows r, l); nominal (2, 10) m the straight heel–toe
     line of the default sole; lower, upper (20,) m the bounds of [ȳ_r, ȳ_l]; toes (2, 2) the
-    fixed [toe_m m, toe_ratio] per foot (``gaitfd.contact.toe``; toe_m 0: none)."""
+    fixed [toe_m m, toe_ratio, toe_angle_rad] per foot (``gaitfd.contact.toe``; toe_m 0: none)."""
 
     x: np.ndarray
     nominal: np.ndarray
@@ -113,7 +113,7 @@ def feet_bounds(model: Model, below_m: float = BELOW_M, above_m: float = ABOVE_M
         raise ValueError("the sole's nominal line reaches the ankle")
     lower = (nominal - below_m).ravel()
     upper = np.minimum(nominal + above_m, -TOP_M).ravel()     # never above the ankle
-    toe = np.array([(s.toe_m, s.toe_ratio) for s in e], float)
+    toe = np.array([(s.toe_m, s.toe_ratio, s.toe_angle_rad) for s in e], float)
     for a in (x, nominal, lower, upper, toe):
         a.setflags(write=False)
     return FeetBounds(x, nominal, lower, upper, toe)
@@ -227,7 +227,8 @@ class FeetObjective:
     def hinges(self, v) -> np.ndarray:
         """(2, 4) the toe hinges of v (as ``FootShape.hinge``)."""
         y = np.asarray(v, float).reshape(2, N_KNOTS)
-        return np.stack([toe_hinge(self.bounds.x[f], y[f], self.bounds.toes[f, 1]) for f in range(2)])
+        b = self.bounds
+        return np.array([[b.x[f, -1], y[f, -1], b.toes[f, 2], b.toes[f, 1]] for f in range(2)])
 
     def sse(self, v) -> np.ndarray:
         """(2, 3) per foot Σ e² of [normal N², tangential N², ankle moment (N·m)²]."""

@@ -38,11 +38,12 @@ from gaitfd.errors import UserError
 from gaitfd.io.atomic import atomic_write_text
 from gaitfd.model.segments import Model
 
-from .toe import toe_hinge, toe_plate
+from .toe import toe_plate
 
 N_KNOTS = 10            # spline points per foot (the paper's choice)
 N_PARAMS = 6            # the kernels' contact parameters: ContactParams.as_array()
-OPTIONAL_PARAMS = ("stiction_m",)   # feet.toml [contact] keys that may be left out (→ default)
+OPTIONAL_PARAMS = ("stiction_m",)
+TOE_KEYS = ("toe_m", "toe_ratio", "toe_angle_rad")   # optional per foot in feet.toml (no toe)   # feet.toml [contact] keys that may be left out (→ default)
 FRICTION_LAWS = {"viscous": 0.0, "stick-slip": 1e-3}   # --friction choice → stiction_m (m)
 SIDES = ("r", "l")      # row order of every per-foot array
 BC_TYPE = "natural"     # spline boundary condition (see the module docstring)
@@ -61,13 +62,15 @@ class FootShape:
     layout: on [xᵢ, xᵢ₊₁], s(x̄) = Σₖ coefs[k, i] (x̄ − xᵢ)^(3 − k)), computed here, read-only.
     toe_m m the toe plate's length beyond the sole's end (0: none, the foot ends there);
     toe_ratio (−, 0–1) how much of the foot's plantarflexion the toe follows (1: rigid, 0: stays
-    flat on the ground; ``gaitfd.contact.toe``).
+    flat on the ground); toe_angle_rad the toe's direction in the foot frame (the heel–toe line's
+    angle: the toe lies flat when the foot does; ``gaitfd.contact.toe``).
     """
 
     x: np.ndarray
     y: np.ndarray
     toe_m: float = 0.0
     toe_ratio: float = 1.0
+    toe_angle_rad: float = 0.0
     coefs: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -81,7 +84,7 @@ class FootShape:
             raise ValueError("FootShape: x and y must be finite")
         if np.any(np.diff(x) <= 0):
             raise ValueError("FootShape.x must be strictly increasing (heel → toe)")
-        for name in ("toe_m", "toe_ratio"):
+        for name in TOE_KEYS:
             problem = _toe_problem(name, getattr(self, name))
             if problem:
                 raise ValueError(f"FootShape.{name}: {problem}")
@@ -95,7 +98,7 @@ class FootShape:
         if not isinstance(other, FootShape):
             return NotImplemented
         return (np.array_equal(self.x, other.x) and np.array_equal(self.y, other.y)
-                and self.toe_m == other.toe_m and self.toe_ratio == other.toe_ratio)
+                and all(getattr(self, k) == getattr(other, k) for k in TOE_KEYS))
 
     __hash__ = None
 
@@ -106,7 +109,7 @@ class FootShape:
 
     def with_ordinates(self, y) -> "FootShape":
         """The same abscissae and toe with new ordinates (the calibration's design variables)."""
-        return FootShape(self.x, y, self.toe_m, self.toe_ratio)
+        return FootShape(self.x, y, self.toe_m, self.toe_ratio, self.toe_angle_rad)
 
     def __call__(self, xq) -> np.ndarray:
         """ȳ (m) of the sole at x̄ = xq (array-like; linear extension of the end cubics beyond)."""
@@ -131,8 +134,8 @@ class FootShape:
         return toe_plate(self.toe_m)
 
     def hinge(self) -> np.ndarray:
-        """(4,) the toe's hinge [x̄ m, ȳ m, sole-line angle β rad, toe_ratio] (``gaitfd.contact.toe``)."""
-        return toe_hinge(self.x, self.y, self.toe_ratio)
+        """(4,) the toe's hinge [x̄ m, ȳ m, β = toe_angle_rad, κ = toe_ratio] (``gaitfd.contact.toe``)."""
+        return np.array([self.x[-1], self.y[-1], self.toe_angle_rad, self.toe_ratio])
 
 
 def _toe_problem(name: str, v) -> str:
@@ -144,6 +147,8 @@ def _toe_problem(name: str, v) -> str:
         return f"must be in 0..0.2 m, got {v}"
     if name == "toe_ratio" and not 0.0 <= v <= 1.0:
         return f"must be in 0..1, got {v}"
+    if name == "toe_angle_rad" and not abs(v) <= 0.5:
+        return f"must be within ±0.5 rad, got {v}"
     return ""
 
 
@@ -271,13 +276,14 @@ def feet_arrays(model: Model, feet: Feet) -> FeetArrays:
 class SoleEnds:
     """What the walk says about one sole's ends (beyond the paper; ``Subject.sole_ends``).
 
-    toe_m m, toe_ratio: the toe plate (``gaitfd.contact.toe``; toe_m 0: none); heel_raise_m m,
+    toe_m m, toe_ratio, toe_angle_rad: the toe plate (``gaitfd.contact.toe``; toe_m 0: none); heel_raise_m m,
     heel_length_m m: the heel's rounding (``gaitfd.contact.sole_height.heels_from_strikes``): the
     sole rises above the heel–toe line by heel_raise_m·(1 − s/heel_length_m)² over the heel_length_m
     from its heel end (s: distance from the heel end along x̄)."""
 
     toe_m: float = 0.0
     toe_ratio: float = 1.0
+    toe_angle_rad: float = 0.0
     heel_raise_m: float = 0.0
     heel_length_m: float = 0.0
 
@@ -331,7 +337,7 @@ def default_foot_shape(model: Model, side: str, rounding_m: float = 0.005,
         u = np.minimum(u, 0.0)
     line = np.interp(x, [heel[0], tip[0]], [heel[1], tip[1]])
     y = line + np.maximum(rounding_m * u ** 8, ends.heel_profile(x - x[0]))
-    return FootShape(x, y, ends.toe_m, ends.toe_ratio)
+    return FootShape(x, y, ends.toe_m, ends.toe_ratio, ends.toe_angle_rad)
 
 
 def default_feet(model: Model, params: ContactParams | None = None, ends: dict | None = None) -> Feet:
@@ -390,7 +396,8 @@ def format_feet_toml(feet: Feet, comments: str | list[str] | tuple[str, ...] = (
         ]
         if s.toe_m > 0:
             lines += [f"toe_m = {_fmt(s.toe_m)}  # m, toe plate beyond the sole's end (hinged there)",
-                      f"toe_ratio = {_fmt(s.toe_ratio)}  # -, of the foot's plantarflexion the toe follows"]
+                      f"toe_ratio = {_fmt(s.toe_ratio)}  # -, of the foot's plantarflexion the toe follows",
+                      f"toe_angle_rad = {_fmt(s.toe_angle_rad)}  # rad, the toe's direction (foot frame)"]
     return "\n".join(lines) + "\n"
 
 
@@ -450,7 +457,7 @@ def parse_feet_toml(text: str, where: str = "feet.toml") -> Feet:
     shapes = {}
     for side in SIDES:
         t = _table(where, feet_t[side], f"feet.{side}")
-        _keys(where, t, f"feet.{side}", ("x", "y"), ("toe_m", "toe_ratio"))
+        _keys(where, t, f"feet.{side}", ("x", "y"), TOE_KEYS)
         x = _number_list(where, t["x"], f"feet.{side}.x")
         y = _number_list(where, t["y"], f"feet.{side}.y")
         if x.size < 4:
@@ -464,7 +471,7 @@ def parse_feet_toml(text: str, where: str = "feet.toml") -> Feet:
             raise UserError(where, f"feet.{side}.x: not strictly increasing at index "
                             f"{bad[0] + 1}", "list the points from heel to toe")
         toe = {}
-        for key in ("toe_m", "toe_ratio"):
+        for key in TOE_KEYS:
             if key in t:
                 problem = _toe_problem(key, t[key])
                 if problem:

@@ -5,7 +5,7 @@ ISB's FM1/FM5) end the model's rigid foot there, where a real foot bends. At pus
 stay on the ground while the heel rises; the rigid foot balances on its front edge instead, leaves
 the ground early and cannot carry its measured load. Here each foot may carry a toe: a thin plate
 ``toe_m`` long whose bottom edge starts at the hinge (the sole's end, x̄ₑ, ȳₑ), pointing along the
-sole's heel → toe line (angle β in the foot frame). Its absolute angle is a smooth function of the
+model's heel → toe line (angle β = ``toe_angle_rad`` in the foot frame). Its absolute angle is a smooth function of the
 foot's, u = θ_foot + β (0: sole line horizontal):
 
     θ_toe = g(u) = ½(1 + κ) u + ½(1 − κ) √(u² + ε²)      (κ = ``toe_ratio``)
@@ -43,9 +43,9 @@ def toe_plate(length_m: float) -> np.ndarray:
     return np.array([[0.0, 0.0], [L, 0.0], [L, T], [0.0, T]])
 
 
-def toe_hinge(x: np.ndarray, y: np.ndarray, ratio: float) -> np.ndarray:
-    """(4,) [x̄ₑ m, ȳₑ m, β rad, κ] of a sole through the knots (x, y) (heel → toe)."""
-    return np.array([x[-1], y[-1], math.atan2(y[-1] - y[0], x[-1] - x[0]), float(ratio)])
+def heel_toe_angle(heel, toe) -> float:
+    """β (rad): the angle of the heel → toe line in the foot frame (heel, toe (2,) m)."""
+    return math.atan2(toe[1] - heel[1], toe[0] - heel[0])
 
 
 @njit(cache=True)
@@ -82,7 +82,7 @@ def _toe_chain(gt, om, rx, ry, g1, g2, gf):
 
 
 def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray]) -> tuple[dict, dict]:
-    """({side: (toe_m, toe_ratio)} or {} when the soles need no toes, report).
+    """({side: (toe_m, toe_ratio, toe_angle_rad)} or {} when the soles need no toes, report).
 
     time (n,) s, z (n, 14) the captured motion, fy {side: (n,) N} the measured vertical forces.
     The hinge is the model's toe point, on the heel → toe line of the default sole (which has no
@@ -102,7 +102,7 @@ def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndar
         seg = model.feet[side]
         heel = model.point_local[names.index(f"{side}_heel")]
         tip = model.point_local[names.index(f"{side}_toe")]
-        hinges[side] = toe_hinge(np.array([heel[0], tip[0]]), np.array([heel[1], tip[1]]), 1.0)
+        hinges[side] = np.array([tip[0], tip[1], heel_toe_angle(heel, tip)])
         hx, hy, beta = hinges[side][:3]
         on = np.asarray(fy[side]) > LOAD_BW * bw
         falls = np.flatnonzero(on[:-1] & ~on[1:]) + 1
@@ -132,8 +132,8 @@ def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndar
         ratios[side] = float(np.median(ks)) if ks else None
         toes[side] = length
     known = [k for k in ratios.values() if k is not None]
-    out = {s: (toes[s], ratios[s] if ratios[s] is not None else float(np.median(known) if known else 1.0))
-           for s in toes}
+    out = {s: (toes[s], ratios[s] if ratios[s] is not None else float(np.median(known) if known else 1.0),
+               float(hinges[s][2])) for s in toes}
     report["toes"] = True
-    report.update({s: {"toe_m": v[0], "toe_ratio": v[1]} for s, v in out.items()})
+    report.update({s: {"toe_m": v[0], "toe_ratio": v[1], "toe_angle_rad": v[2]} for s, v in out.items()})
     return out, report
