@@ -40,6 +40,18 @@ def test_the_design_vector_maps_onto_soles_and_contact_law(problem):
     assert f.params.mu_f == 0.5 and f.params.h == start.params.h
 
 
+def test_feet_with_toes_also_vary_the_toe_angles(problem):
+    from gaitfd.contact.foot import SoleEnds
+    start = default_feet(problem[0], ends={"r": SoleEnds(0.06, 0.3, 0.02), "l": SoleEnds(0.06, 0.4)})
+    x0, lo, hi = bounds(start)
+    assert x0.size == 25 and (lo[-1], hi[-1]) == (-2.5, 2.5) and (lo[-3], hi[-3]) == MU_RANGE
+    x = x0.copy()
+    x[-2], x[-1], x[22] = 1.0, -2.0, 0.5
+    f = feet_from_x(start, x)
+    assert f.r.toe_angle_rad == pytest.approx(0.12) and f.l.toe_angle_rad == pytest.approx(-0.2)
+    assert f.params.mu_f == 0.5 and f.r.toe_m == 0.06 and f.l.toe_ratio == 0.4
+
+
 def test_a_lost_run_scores_above_any_completed_one(problem):
     model, ref, meas = problem
     obj = LoopFeetObjective(model, _raised(default_feet(model), -0.1), [ref], [meas])

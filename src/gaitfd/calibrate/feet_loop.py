@@ -21,7 +21,8 @@ shed horizontal force then costs; the paper's viscous law must slide to carry an
 and charging it lost a corpus trial); a run that loses the motion scores
 FAIL_BASE + FAIL_SLOPE × the fraction of the window left. Design variables (CMA-ES, pycma): the 20
 ordinate offsets from the start soles (mm, within [−LOWER_MM, +UPPER_MM]), log k_h/k_h0 and
-log a_h/a_h0 (within ±ln 3), μ (within MU_RANGE). Deterministic: same seed, same feet.
+log a_h/a_h0 (within ±ln 3), μ (within MU_RANGE), and with toes their angles (within
+±TOE_ANGLE_RANGE × TOE_ANGLE_SCALE rad of the start's). Deterministic: same seed, same feet.
 """
 
 from __future__ import annotations
@@ -50,17 +51,28 @@ SLIP_SCALE = 0.005           # m of stance slip per stance (issue 11's target) t
 FAIL_BASE, FAIL_SLOPE = 20.0, 40.0
 RMSE_CAP_M, CAP_SLOPE = 0.01, 5.0   # m; extra cost per cm of RMSE beyond the cap
 EVENT_COST = 0.5             # per contact event missed or added (a foot that scuffs in swing: 2)
-N_X = 2 * N_KNOTS + 3
+N_X = 2 * N_KNOTS + 3        # + 2 toe angles when the start feet have toes
+TOE_ANGLE_SCALE = 0.1        # rad of toe angle per unit of x
+TOE_ANGLE_RANGE = 2.5        # ± this many units (± 0.25 rad) from the start's
+
+
+def has_toes(start: Feet) -> bool:
+    return start.r.toe_m > 0 or start.l.toe_m > 0
 
 
 def feet_from_x(start: Feet, x) -> Feet:
     """Feet for design vector x (23,): [Δȳ_r (10), Δȳ_l (10)] / 10 mm, log k_h factor, log a_h
-    factor, μ."""
+    factor, μ; with toes (25,) also [Δβ_r, Δβ_l] / 0.1 rad, the toes' angles."""
     x = np.asarray(x, float)
-    dy = 0.01 * x[:2 * N_KNOTS].reshape(2, N_KNOTS)
+    n = 2 * N_KNOTS
+    dy = 0.01 * x[:n].reshape(2, N_KNOTS)
     p = start.params
-    params = replace(p, k_h=p.k_h * float(np.exp(x[-3])), a_h=p.a_h * float(np.exp(x[-2])), mu_f=float(x[-1]))
-    return Feet(start.r.with_ordinates(start.r.y + dy[0]), start.l.with_ordinates(start.l.y + dy[1]), params)
+    params = replace(p, k_h=p.k_h * float(np.exp(x[n])), a_h=p.a_h * float(np.exp(x[n + 1])), mu_f=float(x[n + 2]))
+    shapes = [start.r.with_ordinates(start.r.y + dy[0]), start.l.with_ordinates(start.l.y + dy[1])]
+    if x.size > N_X:
+        shapes = [replace(s, toe_angle_rad=s.toe_angle_rad + TOE_ANGLE_SCALE * float(d))
+                  for s, d in zip(shapes, x[N_X:N_X + 2])]
+    return Feet(*shapes, params)
 
 
 def bounds(start: Feet) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -69,6 +81,9 @@ def bounds(start: Feet) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     x0 = np.r_[np.zeros(n + 2), np.clip(start.params.mu_f, *MU_RANGE)]
     lower = np.r_[np.full(n, -LOWER_MM / 10), -LOG_RANGE, -LOG_RANGE, MU_RANGE[0]]
     upper = np.r_[np.full(n, UPPER_MM / 10), LOG_RANGE, LOG_RANGE, MU_RANGE[1]]
+    if has_toes(start):
+        x0, lower, upper = np.r_[x0, 0.0, 0.0], np.r_[lower, -TOE_ANGLE_RANGE, -TOE_ANGLE_RANGE], \
+            np.r_[upper, TOE_ANGLE_RANGE, TOE_ANGLE_RANGE]
     return x0, lower, upper
 
 
@@ -152,6 +167,7 @@ class LoopFeetCalibration:
                 "start": self.start_metrics, "calibrated": self.metrics,
                 "contact_params": {"k_h": p.k_h, "h": p.h, "a_h": p.a_h, "mu_f": p.mu_f, "v_s": p.v_s,
                                    "stiction_m": p.stiction_m},
+                "toe_angle_rad": {"r": self.feet.r.toe_angle_rad, "l": self.feet.l.toe_angle_rad},
                 "seed": self.seed, "popsize": self.popsize, "generations": self.generations,
                 "evaluations": self.evaluations, "wall_s": self.wall_s, "backend": self.backend,
                 "resumed_from": self.resumed_from}
