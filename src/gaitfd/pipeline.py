@@ -34,6 +34,13 @@ def prepare(args, rep, trial, checked):
 
     with rep.stage("model and inverse kinematics"):
         subject = prepare_subject(trial, checked)
+    for f, e in subject.sole_ends.items():
+        parts = ([f"a toe {100 * e.toe_m:.1f} cm long following {e.toe_ratio:.2f} of its plantarflexion"]
+                 if e.toe_m > 0 else []) + \
+                ([f"a heel rounded {1000 * e.heel_raise_m:.0f} mm over {1000 * e.heel_length_m:.0f} mm"]
+                 if e.heel_raise_m > 0 else [])
+        if parts:
+            rep.info(f"  {'right' if f == 'r' else 'left'} foot, from the walk: " + ", ".join(parts))
     with rep.stage("inverse dynamics and consistent ground reactions"):
         inv = run_inverse(subject)
     return subject, inv
@@ -133,6 +140,13 @@ def cmd_model(args, rep) -> int:
     trial, checked = load_checked(args, rep)
     with rep.stage("model and inverse kinematics"):
         subject = prepare_subject(trial, checked)
+    for f, e in subject.sole_ends.items():
+        parts = ([f"a toe {100 * e.toe_m:.1f} cm long following {e.toe_ratio:.2f} of its plantarflexion"]
+                 if e.toe_m > 0 else []) + \
+                ([f"a heel rounded {1000 * e.heel_raise_m:.0f} mm over {1000 * e.heel_length_m:.0f} mm"]
+                 if e.heel_raise_m > 0 else [])
+        if parts:
+            rep.info(f"  {'right' if f == 'r' else 'left'} foot, from the walk: " + ", ".join(parts))
     print(format_model_table(subject.model))
     if args.write:
         write_model_toml(args.write, subject.model)
