@@ -84,8 +84,9 @@ COMPONENTS = ("normal", "tangential", "moment")
 @dataclass(frozen=True)
 class FeetBounds:
     """x (2, 10) m fixed abscissae per foot (rows r, l); nominal (2, 10) m the straight heel–toe
-    line of the default sole; lower, upper (20,) m the bounds of [ȳ_r, ȳ_l]; toes (2, 2) the
-    fixed [toe_m m, toe_ratio, toe_angle_rad] per foot (``gaitfd.contact.toe``; toe_m 0: none)."""
+    line of the default sole, raised by the heel's rounding (``nominal_sole``); lower, upper (20,) m
+    the bounds of [ȳ_r, ȳ_l]; toes (2, 3) the fixed [toe_m m, toe_ratio, toe_angle_rad] per foot
+    (``gaitfd.contact.toe``; toe_m 0: none)."""
 
     x: np.ndarray
     nominal: np.ndarray
