@@ -20,7 +20,7 @@ from gaitfd.model.kinematics import frames, model_points_trajectory
 def results_dir(tmp_path_factory):
     """A results folder with the files export-opensim reads (model, feet, reference, case 2)."""
     import gaitfd
-    from gaitfd.contact.foot import read_feet_toml, write_feet_toml
+    from gaitfd.contact.feet_toml import read_feet_toml, write_feet_toml
     from gaitfd.model.io import write_model_toml
     from gaitfd.results import write_case_files, write_reference_files
 

@@ -33,7 +33,8 @@ class TrialRun:
 
 
 def _feet(feet, spec, subject):
-    from .contact.foot import Feet, default_feet, read_feet_toml
+    from .contact.foot import Feet, default_feet
+    from .contact.feet_toml import read_feet_toml
 
     if isinstance(feet, Feet):
         return feet, "given"

@@ -119,7 +119,7 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
     convergence_feet_loop.png; summary.json ``feet_loop``."""
     from .analysis.figures import history_rows, plot_convergence
     from .calibrate.feet_loop import GENERATIONS, POPSIZE, LoopFeetObjective, calibrate_feet_loop
-    from .contact.foot import write_feet_toml
+    from .contact.feet_toml import write_feet_toml
     from .simulate import build_reference
 
     _progress_logging(rep)

@@ -162,7 +162,7 @@ def export_opensim(results_dir: str | Path) -> list[Path]:
     """Write ``<results_dir>/opensim/``: the model, the soles and one .mot per motion found
     (``reference.mot`` of the captured motion, ``case<K>.mot`` of each simulated case, ``ik.mot`` of
     the whole capture). Returns the paths written."""
-    from .contact.foot import read_feet_toml
+    from .contact.feet_toml import read_feet_toml
     from .model.io import read_model_toml
 
     d = Path(results_dir)

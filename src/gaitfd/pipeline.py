@@ -72,7 +72,8 @@ def cmd_calibrate_feet(args, rep) -> int:
 
 
 def cmd_tune_weights(args, rep) -> int:
-    from .contact.foot import default_feet, read_feet_toml
+    from .contact.foot import default_feet
+    from .contact.feet_toml import read_feet_toml
 
     if getattr(args, "weights", None) and getattr(args, "case", 2) != 3:
         raise UserError("--weights", "is the starting point of --case 3 only", "add --case 3, or drop --weights")
@@ -198,7 +199,7 @@ def _print_inverse_summary(rep, s, out):
 
 def _calibration(args, spec, rep):
     """Feet and weights: command-line file, else the trial's [calibration], else defaults (warned)."""
-    from .contact.foot import read_feet_toml
+    from .contact.feet_toml import read_feet_toml
     from .control.weights import read_weights_toml
 
     feet_path = Path(args.feet) if getattr(args, "feet", None) else spec.calibration_feet
@@ -266,7 +267,7 @@ def write_results(out: Path, subject, inv, feet, weights, ref, done, summary, wr
                   figures=True):
     """Every file of a simulation run into ``out``, then the figures (unless not ``figures``) and
     report.html."""
-    from .contact.foot import write_feet_toml
+    from .contact.feet_toml import write_feet_toml
     from .control.weights import write_weights_toml
     from .model.io import write_model_toml
     from .opensim_export import export_opensim

@@ -12,7 +12,8 @@ from .contact.foot import Feet, feet_arrays
 from .control.ctc import LOST_CODES, N_GRF, STATUS_MESSAGES, ctc_residual, ctc_workspace, replay
 from .control.pivots import HYSTERESIS, choose_outputs, output_matrix
 from .control.row_weights import equal_contribution_weights, row_magnitudes, row_residuals
-from .dynamics.integrate import Trajectory, integrate
+from .dynamics.integrate import integrate
+from .dynamics.trajectory import Trajectory
 from .errors import SimulationFailed, UserError
 from .inverse import InverseResult
 from .model.kinematics import frames

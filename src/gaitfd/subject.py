@@ -11,9 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .contact.foot import SoleEnds
-from .contact.sole_height import heels_from_strikes, soles_from_stance
-from .contact.toe import toes_from_walk
+from .contact.sole_height import soles_from_walk
 from .errors import UserError
 from .io.data import MarkerData
 from .io.trial import Trial
@@ -386,13 +384,9 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     z_f = lowpass(z_ik, markers.rate_hz, spec.lowpass_hz, axis=0)
     motion = SplineTrajectory(t, z_f)
     fy = {f: np.nan_to_num(np.interp(t, forces.time, forces.feet[f][:, 1], left=0.0, right=0.0)) for f in forces.feet}
-    model, soles = soles_from_stance(model, t, z_f, fy)
-    toes, toe_report = toes_from_walk(model, t, z_f, fy)
-    heels, heel_report = heels_from_strikes(model, t, z_f, fy)
-    ends = {f: SoleEnds(*toes.get(f, (0.0, 1.0, 0.0)), *heels.get(f, (0.0, 0.0))) for f in ("r", "l")
-            if f in toes or f in heels}
-    inputs = {**c.inputs, "soles_from_stance": soles, "toes": toe_report, "heels": heel_report}
-    for f, r in soles.items():
+    model, ends, sole_report = soles_from_walk(model, t, z_f, fy)
+    inputs = {**c.inputs, **sole_report}
+    for f, r in sole_report["soles_from_stance"].items():
         if r["moved"] and max(abs(r["heel_shift_m"]), abs(r["toe_shift_m"])) > SOLE_SHIFT_WARN_M:
             msg = (f"{spec.path}: the {f} foot's sole sits {1000 * r['heel_shift_m']:+.0f} mm (heel) / "
                    f"{1000 * r['toe_shift_m']:+.0f} mm (toe) off where the walk's foot-flat frames put it; moved there")

@@ -11,7 +11,8 @@ import pytest
 from gaitfd.calibrate.feet import calibrate_feet, write_feet_result
 from gaitfd.calibrate.feet_objective import (ABOVE_M, BELOW_M, WEIGHTS, feet_bounds, feet_cost,
                                              feet_objective, feet_vector)
-from gaitfd.contact.foot import N_KNOTS, Feet, default_feet, feet_arrays, read_feet_toml
+from gaitfd.contact.foot import N_KNOTS, Feet, default_feet, feet_arrays
+from gaitfd.contact.feet_toml import read_feet_toml
 from gaitfd.contact.volumetric import foot_wrenches
 from gaitfd.inverse import run_inverse
 from gaitfd.io.trial import default_trial_path, load_trial, load_trial_spec

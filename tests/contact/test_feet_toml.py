@@ -5,9 +5,8 @@ import re
 import numpy as np
 import pytest
 
-from gaitfd.contact.foot import (
-    ContactParams, Feet, default_feet, format_feet_toml, read_feet_toml, write_feet_toml,
-)
+from gaitfd.contact.feet_toml import format_feet_toml, read_feet_toml, write_feet_toml
+from gaitfd.contact.foot import ContactParams, Feet, default_feet
 from gaitfd.errors import UserError
 from gaitfd.model.human import generic_human
 

@@ -3,7 +3,7 @@
 import subprocess
 import sys
 
-from gaitfd.contact.foot import read_feet_toml
+from gaitfd.contact.feet_toml import read_feet_toml
 
 
 def _calibrate(out, *extra):

@@ -8,7 +8,7 @@ import pytest
 
 from gaitfd.analysis.metrics import point_rmse
 from gaitfd.calibrate.weights import normal_grf_rmse
-from gaitfd.contact.foot import read_feet_toml
+from gaitfd.contact.feet_toml import read_feet_toml
 from gaitfd.control.weights import read_weights_toml
 from gaitfd.io.trial import default_trial_path, load_trial_spec
 from gaitfd.simulate import PAPER_GRF_WEIGHTS, build_reference, derive_grf_weights, simulate_case

@@ -3,7 +3,8 @@ import pytest
 from dyn_reference import energy
 from numba import njit
 
-from gaitfd.dynamics.integrate import Trajectory, integrate
+from gaitfd.dynamics.integrate import integrate
+from gaitfd.dynamics.trajectory import Trajectory
 from gaitfd.dynamics.residuals import PD_STATUS, pd_params, pd_residual, residual_workspace
 from gaitfd.dynamics.inverse import inverse_dynamics
 from gaitfd.dynamics.matrix_r import _mass_bias

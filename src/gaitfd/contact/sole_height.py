@@ -24,7 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .foot import ContactParams
+from .foot import ContactParams, SoleEnds
+from .toe import toes_from_walk
 from ..model.kinematics import frames, points_world
 from ..model.segments import Model
 
@@ -103,3 +104,16 @@ def heels_from_strikes(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[s
             out[f] = (raise_m, length)
             report[f].update(heel_raise_m=raise_m, heel_length_m=length)
     return out, report
+
+
+def soles_from_walk(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray]) -> tuple[Model, dict, dict]:
+    """Everything the walk says about the soles: (model with the heel and toe points moved
+    (``soles_from_stance``), {side: ``SoleEnds``} (toes: ``gaitfd.contact.toe.toes_from_walk``,
+    heels: ``heels_from_strikes``; only the feet that need either), report {"soles_from_stance",
+    "toes", "heels"} for summary.json's inputs)."""
+    model, soles = soles_from_stance(model, time, z, fy)
+    toes, toe_report = toes_from_walk(model, time, z, fy)
+    heels, heel_report = heels_from_strikes(model, time, z, fy)
+    ends = {f: SoleEnds(*toes.get(f, (0.0, 1.0, 0.0)), *heels.get(f, (0.0, 0.0))) for f in ("r", "l")
+            if f in toes or f in heels}
+    return model, ends, {"soles_from_stance": soles, "toes": toe_report, "heels": heel_report}

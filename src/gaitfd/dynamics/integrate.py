@@ -28,7 +28,6 @@ integrator is cached on disk and shared by every residual with the same argument
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, typeof, types
@@ -37,6 +36,7 @@ from ..errors import SimulationFailed
 from ..model.segments import Model
 from .linalg import _lu_factor, _lu_solve, _norm2, _norm_inf
 from .residuals import residual_workspace
+from .trajectory import Trajectory
 
 # result codes of the kernels
 OK, NO_CONVERGENCE, NON_FINITE, FELL, FLAGGED = 0, 1, 2, 3, 4
@@ -269,34 +269,6 @@ def integrator_workspace(ndof: int) -> tuple:
 
 
 # ----------------------------------------------------------------------------- Python API
-
-@dataclass(frozen=True)
-class Trajectory:
-    """Result of :func:`integrate`. t (n,) s; z, zd, zdd (n, ndof) (m, rad; per s; per s²);
-    newton_iterations (n,) per step (0 for the first sample); completed: reached t1;
-    failure_reason / failure_time_s: why and when it stopped (None if completed); flag: the
-    residual's status code when a flag stopped it (0 otherwise);
-    tangent_updates, residual_evaluations: work counters; h: the step used (s)."""
-
-    t: np.ndarray
-    z: np.ndarray
-    zd: np.ndarray
-    zdd: np.ndarray
-    newton_iterations: np.ndarray
-    completed: bool
-    failure_reason: str | None = None
-    failure_time_s: float | None = None
-    tangent_updates: int = 0
-    residual_evaluations: int = 0
-    line_search_backtracks: int = 0
-    h: float = 0.0
-    flag: int = 0
-
-    @property
-    def mean_newton_iterations(self) -> float:
-        it = self.newton_iterations[1:]
-        return float(it.mean()) if it.size else 0.0
-
 
 def integrate(model: Model, residual_fn, params, z0, zd0, t0: float, t1: float, h: float = 1e-3, *,
               ws=None, zdd0=None, fall_height: float | None = 0.4, fall_coord: int = 1,

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..contact.foot import read_feet_toml
+from ..contact.feet_toml import read_feet_toml
 from ..inverse import InverseResult
 from ..io.sto import read_sto
 from ..model.io import read_model_toml
