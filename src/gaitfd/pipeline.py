@@ -27,20 +27,22 @@ def load_checked(args, rep):
     return trial, checked
 
 
-def prepare(args, rep, trial, checked):
-    """The subject (model, IK) and the inverse stage."""
-    from .inverse import run_inverse
+def subject_stage(rep, trial, checked):
+    """The subject (model, IK), saying which feet the walk gave a toe or a rounded heel."""
     from .subject import prepare_subject
 
     with rep.stage("model and inverse kinematics"):
         subject = prepare_subject(trial, checked)
     for f, e in subject.sole_ends.items():
-        parts = ([f"a toe {100 * e.toe_m:.1f} cm long following {e.toe_ratio:.2f} of its plantarflexion"]
-                 if e.toe_m > 0 else []) + \
-                ([f"a heel rounded {1000 * e.heel_raise_m:.0f} mm over {1000 * e.heel_length_m:.0f} mm"]
-                 if e.heel_raise_m > 0 else [])
-        if parts:
-            rep.info(f"  {'right' if f == 'r' else 'left'} foot, from the walk: " + ", ".join(parts))
+        rep.info(f"  {'right' if f == 'r' else 'left'} foot, from the walk: {e.describe()}")
+    return subject
+
+
+def prepare(args, rep, trial, checked):
+    """The subject (model, IK) and the inverse stage."""
+    from .inverse import run_inverse
+
+    subject = subject_stage(rep, trial, checked)
     with rep.stage("inverse dynamics and consistent ground reactions"):
         inv = run_inverse(subject)
     return subject, inv
@@ -136,18 +138,9 @@ def _load(trial_arg):
 
 def cmd_model(args, rep) -> int:
     from .model.io import format_model_table, write_model_toml
-    from .subject import prepare_subject
 
     trial, checked = load_checked(args, rep)
-    with rep.stage("model and inverse kinematics"):
-        subject = prepare_subject(trial, checked)
-    for f, e in subject.sole_ends.items():
-        parts = ([f"a toe {100 * e.toe_m:.1f} cm long following {e.toe_ratio:.2f} of its plantarflexion"]
-                 if e.toe_m > 0 else []) + \
-                ([f"a heel rounded {1000 * e.heel_raise_m:.0f} mm over {1000 * e.heel_length_m:.0f} mm"]
-                 if e.heel_raise_m > 0 else [])
-        if parts:
-            rep.info(f"  {'right' if f == 'r' else 'left'} foot, from the walk: " + ", ".join(parts))
+    subject = subject_stage(rep, trial, checked)
     print(format_model_table(subject.model))
     if args.write:
         write_model_toml(args.write, subject.model)

@@ -282,6 +282,14 @@ class SoleEnds:
     heel_raise_m: float = 0.0
     heel_length_m: float = 0.0
 
+    def describe(self) -> str:
+        """One line: the toe and the heel's rounding (or 'as the static pose made it')."""
+        parts = ([f"a toe {100 * self.toe_m:.1f} cm long following {self.toe_ratio:.2f} of its "
+                  "plantarflexion"] if self.toe_m > 0 else []) + \
+                ([f"a heel rounded {1000 * self.heel_raise_m:.0f} mm over {1000 * self.heel_length_m:.0f} mm"]
+                 if self.heel_raise_m > 0 else [])
+        return ", ".join(parts) or "as the static pose made it"
+
     def heel_profile(self, s) -> np.ndarray:
         """The heel's rise (m) above the heel–toe line at s (m) from the heel end."""
         s = np.asarray(s, float)
