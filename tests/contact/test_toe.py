@@ -8,7 +8,8 @@ from _contact_reference import close, fd, reference_wrench, world_polygon
 from gaitfd.contact.foot import ContactParams, Feet, SoleEnds, default_feet, feet_arrays
 from gaitfd.contact.feet_toml import format_feet_toml, parse_feet_toml
 from gaitfd.contact.friction import S0, _friction_reset, friction_state
-from gaitfd.contact.toe import EPS_RAD, _toe_frame, heel_toe_angle, toe_plate, toes_from_walk
+from gaitfd.contact.sole_height import toes_from_walk
+from gaitfd.contact.toe import EPS_RAD, _toe_frame, heel_toe_angle, toe_plate
 from gaitfd.contact.volumetric import (
     contact_derivatives, contact_generalized_forces, foot_wrenches,
 )

@@ -1,5 +1,6 @@
-"""The soles' height from the walk itself: heel and toe points set where the plates say the foot is
-flat on the ground.
+"""The soles from the walk itself (``soles_from_walk``): heel and toe points set where the plates say
+the foot is flat on the ground, the toes the feet need (``toes_from_walk``; the toe itself:
+``gaitfd.contact.toe``) and the heels' rounding.
 
 The heel and toe points (the default sole's ends, the feet calibration's nominal line) come from
 the static pose, where the foot stands flat on the floor. A static captured on another floor
@@ -22,21 +23,34 @@ that heel strike (its lowest point, y_heel + s sin u + r(s), is 0), median over 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from .foot import ContactParams, SoleEnds
-from .toe import toes_from_walk
+from .foot import ContactParams, SoleEnds, heel_toe_line
+from .toe import heel_toe_angle
 from ..model.kinematics import frames, points_world
 from ..model.segments import Model
 
 LOAD_BW = 0.3       # a foot-flat frame: the foot's plate carries at least this (body weights) …
 FLAT_RADPS = 0.5    # … and the foot turns slower than this (rad/s)
 MIN_FLAT_S = 0.05   # less foot-flat time than this (s): that foot is left as the static pose made it
-STRIKE_LOAD_BW = 0.02                 # a heel strike: the plate's load rises through this (as contact_timing)
+EVENT_BW = 0.02                       # heel strikes and toe-offs: the plate's load crosses this (as contact_timing)
 STRIKE_MIN_RAD = np.deg2rad(2.0)      # … with the sole line dorsiflexed more than this
 HEEL_MIN_DEPTH_M = 0.003              # a heel this deep at its strikes (median) needs rounding
 HEEL_RAISE_MAX_M = 0.03               # the heel end's rise is at most this (and half its depth below the ankle) …
 HEEL_LENGTH_MAX = 0.3                 # … over at most this fraction of the sole
+TOE_FRACTION = 0.35     # toe length / heel-to-metatarsal-heads length (toes ≈ 26 % of a foot)
+TOE_MAX_M = 0.15        # … and at most this (m)
+MIN_LIFT_M = 0.005      # a toe when the sole's end is this high at the measured toe-offs (median)
+PUSH_OFF_RAD = math.radians(-20.0)   # a toe-off counts when the sole line is plantarflexed beyond
+
+
+def _plate_edges(fy, bw: float) -> tuple[np.ndarray, np.ndarray]:
+    """(rises, falls): the first frames above / at or below EVENT_BW body weights of a plate's
+    vertical force fy (n,) N (heel strikes and toe-offs)."""
+    on = np.asarray(fy) > EVENT_BW * bw
+    return np.flatnonzero(~on[:-1] & on[1:]) + 1, np.flatnonzero(on[:-1] & ~on[1:]) + 1
 
 
 def flat_depth(load_n: float, length_m: float, params: ContactParams = ContactParams()) -> float:
@@ -74,21 +88,71 @@ def soles_from_stance(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[st
     return model.replace(point_local=local), report
 
 
+def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray]) -> tuple[dict, dict]:
+    """({side: (toe_m, toe_ratio, toe_angle_rad)} or {} when the soles need no toes, report).
+
+    time (n,) s, z (n, 14) the captured motion, fy {side: (n,) N} the measured vertical forces.
+    The toe (``gaitfd.contact.toe``) is hinged at the model's toe point, on the heel → toe line of the default sole (which has no
+    front curl when it has a toe). At each measured toe-off with the sole line
+    plantarflexed beyond PUSH_OFF_RAD the hinge's height y_H is read; if their median over both
+    feet is below MIN_LIFT_M the sole already reaches the ground as long as the plates are loaded
+    (the toe landmark is the toe tip) and no toe is added. Otherwise each toe is TOE_FRACTION of the
+    heel-to-hinge length L_f, and κ (per foot, the median over its toe-offs, clipped to 0–1) makes
+    the toe's tip touch the ground at the toe-off: y_H + L sin(κ u) = 0.
+    """
+    bw = model.total_mass * model.gravity
+    events, hinges, heel_x = {}, {}, {}
+    for side in ("r", "l"):
+        seg = model.feet[side]
+        heel, tip = heel_toe_line(model, side)
+        heel_x[side] = heel[0]
+        hinges[side] = np.array([tip[0], tip[1], heel_toe_angle(heel, tip)])
+        hx, hy, beta = hinges[side][:3]
+        falls = _plate_edges(fy[side], bw)[1]
+        rows = []
+        for i in falls:
+            th, o = frames(model, z[i])
+            u = th[seg] + beta
+            if u < PUSH_OFF_RAD:
+                rows.append((float(o[seg, 1] + math.sin(th[seg]) * hx + math.cos(th[seg]) * hy), float(u)))
+        events[side] = rows
+    lifts = [y for rows in events.values() for y, _ in rows]
+    report = {"toe_offs": {s: [{"hinge_height_m": y, "sole_angle_deg": math.degrees(u)} for y, u in r]
+                           for s, r in events.items()}}
+    if not lifts or float(np.median(lifts)) < MIN_LIFT_M:
+        report["toes"] = False
+        report["why"] = (f"the sole's end is within {1000 * MIN_LIFT_M:.0f} mm of the ground at the "
+                         "measured toe-offs" if lifts else "no measured push-off")
+        return {}, report
+    toes, ratios = {}, {}
+    for side in ("r", "l"):
+        length = min(TOE_FRACTION * float(hinges[side][0] - heel_x[side]), TOE_MAX_M)
+        if not length > 0:
+            continue
+        ks = [float(np.clip(-math.asin(min(max(y, 0.0) / length, 1.0)) / u, 0.0, 1.0))
+              for y, u in events[side]]
+        ratios[side] = float(np.median(ks)) if ks else None
+        toes[side] = length
+    known = [k for k in ratios.values() if k is not None]
+    out = {s: (toes[s], ratios[s] if ratios[s] is not None else float(np.median(known) if known else 1.0),
+               float(hinges[s][2])) for s in toes}
+    report["toes"] = True
+    report.update({s: {"toe_m": v[0], "toe_ratio": v[1], "toe_angle_rad": v[2]} for s, v in out.items()})
+    return out, report
+
+
 def heels_from_strikes(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray]) -> tuple[dict, dict]:
     """({side: (heel_raise_m, heel_length_m)} for the feet whose heel needs rounding, report); see
     the module. time (n,) s, z (n, 14) the captured motion, fy {side: (n,) N} measured vertical
     forces."""
-    names = list(model.point_names)
     bw = model.total_mass * model.gravity
     out, report = {}, {}
     for f in ("r", "l"):
         seg = model.feet[f]
-        heel = model.point_local[names.index(f"{f}_heel")]
-        tip = model.point_local[names.index(f"{f}_toe")]
+        heel, tip = heel_toe_line(model, f)
         beta = np.arctan2(tip[1] - heel[1], tip[0] - heel[0])
-        on = np.asarray(fy[f]) > STRIKE_LOAD_BW * bw
         strikes = []
-        for i in np.flatnonzero(~on[:-1] & on[1:]) + 1:
+        for i in _plate_edges(fy[f], bw)[0]:
             theta, origin = frames(model, z[i])
             u = theta[seg] + beta
             y = points_world(model, z[i], np.array([seg]), heel[None])[0, 1]
@@ -108,7 +172,7 @@ def heels_from_strikes(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[s
 
 def soles_from_walk(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray]) -> tuple[Model, dict, dict]:
     """Everything the walk says about the soles: (model with the heel and toe points moved
-    (``soles_from_stance``), {side: ``SoleEnds``} (toes: ``gaitfd.contact.toe.toes_from_walk``,
+    (``soles_from_stance``), {side: ``SoleEnds``} (toes: ``toes_from_walk``,
     heels: ``heels_from_strikes``; only the feet that need either), report {"soles_from_stance",
     "toes", "heels"} for summary.json's inputs)."""
     model, soles = soles_from_stance(model, time, z, fy)

@@ -15,7 +15,8 @@ plantarflexion (g → κ u) when the heel rises; ε smooths the switch over a fe
 the toe is tilted up by ½(1 − κ) ε, under 1°). The toe is
 massless and its contact force is carried to the foot where it acts (so the toe's joint transmits
 the moment: a shoe's bending stiffness, or the toe flexors). κ comes from the walk:
-:func:`toes_from_walk` sets it so that the toe leaves the ground when the plates say the foot does.
+``gaitfd.contact.sole_height.toes_from_walk`` sets it so that the toe leaves the ground when the
+plates say the foot does.
 """
 
 from __future__ import annotations
@@ -27,11 +28,6 @@ from numba import njit
 
 EPS_RAD = 0.03          # g's smoothing (rad)
 THICKNESS_M = 0.02      # the plate's height (it never penetrates that deep)
-TOE_FRACTION = 0.35     # toe length / heel-to-metatarsal-heads length (toes ≈ 26 % of a foot)
-TOE_MAX_M = 0.15        # … and at most this (m)
-MIN_LIFT_M = 0.005      # a toe when the sole's end is this high at the measured toe-offs (median)
-PUSH_OFF_RAD = math.radians(-20.0)   # a toe-off counts when the sole line is plantarflexed beyond
-LOAD_BW = 0.02          # a foot is loaded above this fraction of body weight (as contact_timing)
 
 
 def toe_plate(length_m: float) -> np.ndarray:
@@ -79,61 +75,3 @@ def _toe_chain(gt, om, rx, ry, g1, g2, gf):
         gf[r, 3] = a3
         gf[r, 4] = a4
         gf[r, 5] = -ry * a3 + rx * a4 + g1 * a5
-
-
-def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray]) -> tuple[dict, dict]:
-    """({side: (toe_m, toe_ratio, toe_angle_rad)} or {} when the soles need no toes, report).
-
-    time (n,) s, z (n, 14) the captured motion, fy {side: (n,) N} the measured vertical forces.
-    The hinge is the model's toe point, on the heel → toe line of the default sole (which has no
-    front curl when it has a toe). At each measured toe-off with the sole line
-    plantarflexed beyond PUSH_OFF_RAD the hinge's height y_H is read; if their median over both
-    feet is below MIN_LIFT_M the sole already reaches the ground as long as the plates are loaded
-    (the toe landmark is the toe tip) and no toe is added. Otherwise each toe is TOE_FRACTION of the
-    heel-to-hinge length L_f, and κ (per foot, the median over its toe-offs, clipped to 0–1) makes
-    the toe's tip touch the ground at the toe-off: y_H + L sin(κ u) = 0.
-    """
-    from ..model.kinematics import frames
-
-    bw = model.total_mass * model.gravity
-    names = list(model.point_names)
-    events, hinges = {}, {}
-    for side in ("r", "l"):
-        seg = model.feet[side]
-        heel = model.point_local[names.index(f"{side}_heel")]
-        tip = model.point_local[names.index(f"{side}_toe")]
-        hinges[side] = np.array([tip[0], tip[1], heel_toe_angle(heel, tip)])
-        hx, hy, beta = hinges[side][:3]
-        on = np.asarray(fy[side]) > LOAD_BW * bw
-        falls = np.flatnonzero(on[:-1] & ~on[1:]) + 1
-        rows = []
-        for i in falls:
-            th, o = frames(model, z[i])
-            u = th[seg] + beta
-            if u < PUSH_OFF_RAD:
-                rows.append((float(o[seg, 1] + math.sin(th[seg]) * hx + math.cos(th[seg]) * hy), float(u)))
-        events[side] = rows
-    lifts = [y for rows in events.values() for y, _ in rows]
-    report = {"toe_offs": {s: [{"hinge_height_m": y, "sole_angle_deg": math.degrees(u)} for y, u in r]
-                           for s, r in events.items()}}
-    if not lifts or float(np.median(lifts)) < MIN_LIFT_M:
-        report["toes"] = False
-        report["why"] = (f"the sole's end is within {1000 * MIN_LIFT_M:.0f} mm of the ground at the "
-                         "measured toe-offs" if lifts else "no measured push-off")
-        return {}, report
-    toes, ratios = {}, {}
-    for side in ("r", "l"):
-        heel_x = model.point_local[names.index(f"{side}_heel")][0]
-        length = min(TOE_FRACTION * float(hinges[side][0] - heel_x), TOE_MAX_M)
-        if not length > 0:
-            continue
-        ks = [float(np.clip(-math.asin(min(max(y, 0.0) / length, 1.0)) / u, 0.0, 1.0))
-              for y, u in events[side]]
-        ratios[side] = float(np.median(ks)) if ks else None
-        toes[side] = length
-    known = [k for k in ratios.values() if k is not None]
-    out = {s: (toes[s], ratios[s] if ratios[s] is not None else float(np.median(known) if known else 1.0),
-               float(hinges[s][2])) for s in toes}
-    report["toes"] = True
-    report.update({s: {"toe_m": v[0], "toe_ratio": v[1], "toe_angle_rad": v[2]} for s, v in out.items()})
-    return out, report
