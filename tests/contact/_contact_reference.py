@@ -74,10 +74,11 @@ def reference_wrench(poly, params, ox, oy, th, vx, vy, om):
     return np.array([ft, fn, cx, cy, A, vcn, vct])
 
 
-def close(D, Dfd, rtol=2e-6):
-    """Exact derivatives D against finite differences Dfd, to rtol of the largest entry."""
+def close(D, Dfd, rtol=2e-6, floor=0.0):
+    """Exact derivatives D against finite differences Dfd, to rtol of the largest entry (and at
+    least ``floor``, in D's units, for derivatives that are legitimately ~0)."""
     scale = max(np.abs(Dfd).max(), 1e-12)
-    np.testing.assert_allclose(D, Dfd, rtol=rtol, atol=rtol * scale)
+    np.testing.assert_allclose(D, Dfd, rtol=rtol, atol=max(rtol * scale, floor))
 
 
 def fd(fun, x, eps):

@@ -9,9 +9,9 @@ from gaitfd.contact.foot import ContactParams, Feet, SoleEnds, default_feet, fee
 from gaitfd.contact.feet_toml import format_feet_toml, parse_feet_toml
 from gaitfd.contact.friction import S0, _friction_reset, friction_state
 from gaitfd.contact.sole_height import toes_from_walk
-from gaitfd.contact.toe import EPS_RAD, _toe_frame, heel_toe_angle, toe_plate
+from gaitfd.contact.toe import EPS_RAD, TOE_DAMPING, _toe_frame, heel_toe_angle, toe_plate
 from gaitfd.contact.volumetric import (
-    contact_derivatives, contact_generalized_forces, foot_wrenches,
+    _foot_wrench_core, contact_derivatives, contact_generalized_forces, foot_wrenches,
 )
 from gaitfd.errors import UserError
 from gaitfd.model.human import generic_human, standing_state
@@ -78,6 +78,25 @@ def test_flat_toe_carries_the_closed_form_load():
     assert cx - t[0] == pytest.approx(L / 2, rel=0.02)
 
 
+def test_a_lifting_toe_keeps_its_elastic_load():
+    """The toe's contact has no damping (TOE_DAMPING = 0): the flat toe of the closed-form test,
+    its hinge rising at 0.5 m/s (a heel-off faster than the sole's damping lets a surface carry
+    load), still carries k_h (L d)^h; the sole would carry nothing."""
+    L, d = 0.06, 0.003
+    shape = default_feet(MODEL, ends={"r": SoleEnds(L, 0.0)}).r
+    hinge = shape.hinge()
+    th = np.deg2rad(-40) - hinge[2]
+    hx, hy = hinge[:2]
+    oy = -d - (np.sin(th) * hx + np.cos(th) * hy)
+    fa = feet_arrays(MODEL, default_feet(MODEL, ends={"r": SoleEnds(L, 0.0), "l": SoleEnds(L, 0.0)}))
+    fs = friction_state()
+    p = ContactParams().as_array()
+    t = _toe_frame(fa.hinge[0], 0.0, oy, th, 0.0, 0.5, 0.0)
+    fn = _foot_wrench_core(fa.toe[0], p, fs[2], *t[:6], TOE_DAMPING)[1]
+    assert fn == pytest.approx(p[0] * (L * d) ** p[1], rel=0.03)
+    assert _foot_wrench_core(fa.toe[0], p, fs[2], *t[:6], 1.0)[1] == 0.0   # the sole's damping
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_toe_forces_match_the_slow_route_and_Q_is_sum_of_J_transpose_f(seed):
     z, zd = push_off_state(seed)
@@ -87,11 +106,12 @@ def test_toe_forces_match_the_slow_route_and_Q_is_sum_of_J_transpose_f(seed):
     Q = contact_generalized_forces(MODEL, FA, z, zd)
     Qref = np.zeros(MODEL.ndof)
     p = FEET.params.as_array()
+    p_toe = p * np.array([1, 1, TOE_DAMPING, 1, 1, 1])
     for i, side in enumerate("rl"):
         seg = MODEL.feet[side]
         pose = (*origin[seg], theta[seg], *vorigin[seg], omega[seg])
         regions = [reference_wrench(FA.poly[i], p, *pose),
-                   reference_wrench(FA.toe[i], p, *toe_pose(FA.hinge[i], *pose))]
+                   reference_wrench(FA.toe[i], p_toe, *toe_pose(FA.hinge[i], *pose))]
         fx = fy = mx = mz = 0.0
         for w in regions:
             if w[1] > 0:
@@ -119,9 +139,12 @@ def test_toe_derivatives_vs_finite_differences(seed, fa):
     fs[:, S0] = np.random.default_rng(seed).uniform(-0.5e-3, 0.5e-3, fs.shape[0])
     d = contact_derivatives(MODEL, fa, z, zd, fs)
     close(d.dW_dz, fd(lambda q: foot_wrenches(MODEL, fa, q, zd, fs), z, 1e-7))
-    close(d.dW_dzd, fd(lambda q: foot_wrenches(MODEL, fa, z, q, fs), zd, 1e-6))
+    # an undamped toe sliding at full friction has dW/dż ≈ 0 (1e-7–1e-4 N·s/m): FD noise is
+    # then all there is to compare, hence the floor
+    close(d.dW_dzd, fd(lambda q: foot_wrenches(MODEL, fa, z, q, fs), zd, 1e-5), floor=1e-6)
     close(d.dQ_dz, fd(lambda q: contact_generalized_forces(MODEL, fa, q, zd, fs), z, 1e-7))
-    close(d.dQ_dzd, fd(lambda q: contact_generalized_forces(MODEL, fa, z, q, fs), zd, 1e-6))
+    close(d.dQ_dzd, fd(lambda q: contact_generalized_forces(MODEL, fa, z, q, fs), zd, 1e-5),
+          floor=1e-6)
 
 
 def test_feet_toml_round_trip_and_old_files_have_no_toe():

@@ -12,12 +12,13 @@ from numba import njit
 
 from .friction import _bristle, _off_ground, _sat
 from .penetration import _penetration_grad
-from .toe import _toe_chain, _toe_frame
+from .toe import TOE_DAMPING, _toe_chain, _toe_frame
 
 
 @njit(cache=True)
-def _foot_wrench_grad_core(poly, params, fs, ox, oy, th, vx, vy, om, g):
-    """``_foot_wrench_core``'s tuple; writes its partials into g (4, 6) (see _foot_wrench_grad).
+def _foot_wrench_grad_core(poly, params, fs, ox, oy, th, vx, vy, om, damping, g):
+    """``_foot_wrench_core``'s tuple (damping: as there); writes its partials into g (4, 6) (see
+    _foot_wrench_grad).
     With stick-slip friction the partials are at the friction state's committed part."""
     for r in range(4):
         for c in range(6):
@@ -28,7 +29,7 @@ def _foot_wrench_grad_core(poly, params, fs, ox, oy, th, vx, vy, om, g):
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     k_h = params[0]
     h = params[1]
-    a_h = params[2]
+    a_h = damping * params[2]
     mu_f = params[3]
     v_s = params[4]
     rx = Sx / A
@@ -105,7 +106,7 @@ def _foot_wrench_grad(poly, params, fs, ox, oy, th, vx, vy, om, out, g):
     """``_foot_wrench`` (out (7,)) plus its partials g (4, 6): rows [fx, fy, cx, cy], columns
     d/d[ox, oy, th, vx, vy, om] (exact for the polygon model; 0 off the ground and where f_n is
     clamped to 0)."""
-    r = _foot_wrench_grad_core(poly, params, fs, ox, oy, th, vx, vy, om, g)
+    r = _foot_wrench_grad_core(poly, params, fs, ox, oy, th, vx, vy, om, 1.0, g)
     for k in range(7):
         out[k] = r[k]
 
@@ -210,7 +211,7 @@ def _contact_derivatives(parent, theta, origin, omega, vorigin, foot_seg, poly, 
                 dWzd[r, j] = 0.0
             wrench_out[i, r] = 0.0
         fx, fy, cx, cy, A, vcn, vct = _foot_wrench_grad_core(
-            poly[i], params, fstate[i], ox, oy, th, vx, vy, om, fgrad[i])
+            poly[i], params, fstate[i], ox, oy, th, vx, vy, om, 1.0, fgrad[i])
         sfx = sfy = smx = smz = 0.0
         px = cx
         if fy > 0.0:
@@ -224,7 +225,8 @@ def _contact_derivatives(parent, theta, origin, omega, vorigin, foot_seg, poly, 
         if toe[i, 1, 0] > 0.0:
             t = _toe_frame(hinge[i], ox, oy, th, vx, vy, om)
             fx, fy, cx, cy, A, vcn, vct = _foot_wrench_grad_core(
-                toe[i], params, fstate[nf + i], t[0], t[1], t[2], t[3], t[4], t[5], gt)
+                toe[i], params, fstate[nf + i], t[0], t[1], t[2], t[3], t[4], t[5], TOE_DAMPING,
+                gt)
             if fy > 0.0:
                 # gt is w.r.t. the toe frame: chain it to the foot frame in place, row by row
                 _toe_chain(gt, om, t[6], t[7], t[8], t[9], gt)

@@ -17,6 +17,13 @@ massless and its contact force is carried to the foot where it acts (so the toe'
 the moment: a shoe's bending stiffness, or the toe flexors). κ comes from the walk:
 ``gaitfd.contact.sole_height.toes_from_walk`` sets it so that the toe leaves the ground when the
 plates say the foot does.
+
+The toe's contact law is the sole's with a quarter of its damping (TOE_DAMPING). At heel-off the
+hinge rises at ≈ 0.5 m/s, and a rigid plate lifting with it would make the damping term cancel the
+elastic force of a toe still pressed into the ground (f_n = 0 once v_cn < −k_h V^(h−1) / a_h,
+≈ −0.3 m/s), while a real toe rolls about its tip and stays loaded; measured along the captured
+motion of btk's trial, full damping ended the toes' contact 43–44 ms before the plates, a quarter
+of it 1–3 ms, none 0–2 ms (none made the simulated corpus worse).
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ from numba import njit
 
 EPS_RAD = 0.03          # g's smoothing (rad)
 THICKNESS_M = 0.02      # the plate's height (it never penetrates that deep)
+TOE_DAMPING = 0.25      # the toe's a_h as a fraction of the sole's (see the module)
 
 
 def toe_plate(length_m: float) -> np.ndarray:

@@ -39,7 +39,7 @@ from .derivatives import _contact_derivatives
 from .foot import N_PARAMS, Feet, FeetArrays, feet_arrays
 from .friction import _bristle, _friction_reset, _off_ground, _sat, friction_state
 from .penetration import _penetration
-from .toe import _toe_frame
+from .toe import TOE_DAMPING, _toe_frame
 
 N_DETAIL = 7   # _foot_wrench out: fx, fy, cx, cy, A, v_cn, v_ct
 
@@ -49,9 +49,10 @@ N_DETAIL = 7   # _foot_wrench out: fx, fy, cx, cy, A, v_cn, v_ct
 # --------------------------------------------------------------------------------------------
 
 @njit(cache=True)
-def _foot_wrench_core(poly, params, fs, ox, oy, th, vx, vy, om):
-    """(fx, fy, cx, cy, A, v_cn, v_ct) for one foot (all 0 when it does not touch); fs (9,) the
-    foot's row of the friction state (its pending part is written)."""
+def _foot_wrench_core(poly, params, fs, ox, oy, th, vx, vy, om, damping):
+    """(fx, fy, cx, cy, A, v_cn, v_ct) for one region (all 0 when it does not touch); fs (9,) its
+    row of the friction state (its pending part is written); damping (−) scales a_h (1 for a sole,
+    ``toe.TOE_DAMPING`` for a toe)."""
     A, Sx, Sy = _penetration(poly, oy, th)
     if not A > 0.0:
         _off_ground(fs, ox, oy, th)
@@ -60,7 +61,7 @@ def _foot_wrench_core(poly, params, fs, ox, oy, th, vx, vy, om):
     cy = Sy / A
     vcn = -(vy + om * rx)
     vct = vx - om * (cy - oy)
-    fn = params[0] * A ** params[1] + params[2] * A * vcn
+    fn = params[0] * A ** params[1] + damping * params[2] * A * vcn
     if fn < 0.0:
         fn = 0.0
     delta = params[5]
@@ -83,7 +84,7 @@ def _foot_wrench(poly, params, fs, ox, oy, th, vx, vy, om, out):
     origin), th rad the foot's absolute angle, (vx, vy) m/s and om rad/s their rates. Writes
     out (7,) = [fx N, fy N, cx m, cy m, A m², v_cn m/s, v_ct m/s] (all 0 off the ground).
     """
-    r = _foot_wrench_core(poly, params, fs, ox, oy, th, vx, vy, om)
+    r = _foot_wrench_core(poly, params, fs, ox, oy, th, vx, vy, om, 1.0)
     for k in range(7):
         out[k] = r[k]
 
@@ -123,7 +124,7 @@ def _add_contact_forces(parent, theta, origin, omega, vorigin, foot_seg, poly, t
         ox, oy, th = origin[f, 0], origin[f, 1], theta[f]
         vx, vy, om = vorigin[f, 0], vorigin[f, 1], omega[f]
         fx, fy, cx, cy, A, vcn, vct = _foot_wrench_core(poly[i], params, fstate[i], ox, oy, th,
-                                                        vx, vy, om)
+                                                        vx, vy, om, 1.0)
         sfx = sfy = smx = smz = 0.0
         px = cx
         if fy > 0.0:
@@ -132,7 +133,8 @@ def _add_contact_forces(parent, theta, origin, omega, vorigin, foot_seg, poly, t
         if toe[i, 1, 0] > 0.0:
             t = _toe_frame(hinge[i], ox, oy, th, vx, vy, om)
             fx, fy, cx, cy, A, vcn, vct = _foot_wrench_core(toe[i], params, fstate[nf + i],
-                                                            t[0], t[1], t[2], t[3], t[4], t[5])
+                                                            t[0], t[1], t[2], t[3], t[4], t[5],
+                                                            TOE_DAMPING)
             if fy > 0.0:
                 _apply(parent, origin, f, fx, fy, cx, cy, Q)
                 px = (smx + cx * fy) / (sfy + fy) if sfy > 0.0 else cx
