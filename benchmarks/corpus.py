@@ -2,7 +2,7 @@
 (minimal trial files into ../shared/data, written from the README alone), then one table.
 
     python benchmarks/corpus.py [--out out/corpus] [--only NAME ...] [--cases 1,2,3]
-                                [--friction viscous|stick-slip]
+                                [--friction viscous|stick-slip] [--seed N]
 
 Prints the table (Markdown) and writes it to OUT/corpus.md, with OUT/corpus.json. A trial whose
 data folder is absent (no ../shared beside the repo) is listed as "data absent".
@@ -99,6 +99,7 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", default="1,2,3")
     ap.add_argument("--friction", choices=("viscous", "stick-slip"), default=None,
                     help="passed to `gaitfd run` (default: its own)")
+    ap.add_argument("--seed", type=int, default=0, help="passed to `gaitfd run`")
     args = ap.parse_args(argv)
     out_root = Path(args.out)
     out_root.mkdir(parents=True, exist_ok=True)
@@ -112,7 +113,8 @@ def main(argv=None) -> int:
             continue
         out = out_root / name.split(" ")[0]
         cmd = [str(gaitfd), "run", *([str(trial)] if trial else []), "--out", str(out), "--force",
-               "--cases", args.cases, "--quiet", *(["--friction", args.friction] if args.friction else [])]
+               "--cases", args.cases, "--quiet", "--seed", str(args.seed),
+               *(["--friction", args.friction] if args.friction else [])]
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True)
         wall = time.perf_counter() - t0
