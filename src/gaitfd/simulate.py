@@ -132,10 +132,11 @@ def ankle_moment(model, z: np.ndarray, wrench: np.ndarray, foot: str) -> np.ndar
 
 
 def build_reference(subject: Subject, inverse: InverseResult, window, h: float) -> Reference:
+    """The references on t0 + i·h up to the window's end (the last grid time at or before it, so
+    the integrator's step is h itself and windows with one start share their grid)."""
     t0, t1 = window
-    n = int(round((t1 - t0) / h)) + 1
+    n = int(np.floor((t1 - t0) / h + 1e-6)) + 1
     t = t0 + h * np.arange(n)
-    t[-1] = min(t[-1], t1)
     z, zd, zdd = subject.reference(t)
     y2 = np.zeros((n, N_GRF))
     for k, f in enumerate(("r", "l")):

@@ -78,10 +78,10 @@ def test_flat_toe_carries_the_closed_form_load():
     assert cx - t[0] == pytest.approx(L / 2, rel=0.02)
 
 
-def test_a_lifting_toe_keeps_its_elastic_load():
-    """The toe's contact has no damping (TOE_DAMPING = 0): the flat toe of the closed-form test,
-    its hinge rising at 0.5 m/s (a heel-off faster than the sole's damping lets a surface carry
-    load), still carries k_h (L d)^h; the sole would carry nothing."""
+def test_a_lifting_toe_keeps_a_load_the_soles_damping_would_cancel():
+    """The toe's damping is TOE_DAMPING of the sole's: the flat toe of the closed-form test, its
+    hinge rising at 0.5 m/s (a heel-off faster than the sole's damping lets a surface carry load),
+    carries k_h A^h − TOE_DAMPING a_h A · 0.5 (A = L d); with the sole's damping, nothing."""
     L, d = 0.06, 0.003
     shape = default_feet(MODEL, ends={"r": SoleEnds(L, 0.0)}).r
     hinge = shape.hinge()
@@ -93,7 +93,10 @@ def test_a_lifting_toe_keeps_its_elastic_load():
     p = ContactParams().as_array()
     t = _toe_frame(fa.hinge[0], 0.0, oy, th, 0.0, 0.5, 0.0)
     fn = _foot_wrench_core(fa.toe[0], p, fs[2], *t[:6], TOE_DAMPING)[1]
-    assert fn == pytest.approx(p[0] * (L * d) ** p[1], rel=0.03)
+    A = L * d
+    want = p[0] * A ** p[1] - TOE_DAMPING * p[2] * A * 0.5
+    assert want > 0.5 * p[0] * A ** p[1]                   # most of the elastic load is left
+    assert fn == pytest.approx(want, rel=0.05)
     assert _foot_wrench_core(fa.toe[0], p, fs[2], *t[:6], 1.0)[1] == 0.0   # the sole's damping
 
 

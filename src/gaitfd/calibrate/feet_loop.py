@@ -37,6 +37,7 @@ from ..analysis.contact_timing import TOLERANCE_S, contact_timing
 from ..analysis.metrics import point_rmse, stance_slip
 from ..contact.foot import N_KNOTS, TOE_KEYS, Feet
 from ..simulate import Reference, simulate_case
+from ..window_runs import simulate_windows
 from .cmaes import CMAConfig, CMAES
 from .optimize import OptimizeResult, minimize
 from .parallel import Evaluator
@@ -100,9 +101,17 @@ class LoopFeetObjective:
 
     def metrics(self, x, i: int) -> dict:
         """rmse_m, vertical/horizontal GRF RMSE (% BW), completed, the fraction of the window left."""
-        ref, meas = self.refs[i], self.measured[i]
         feet = feet_from_x(self.start, x)
-        res = simulate_case(self.model, ref, feet, 2, self.weights, warmup=False)
+        return self._metrics(simulate_case(self.model, self.refs[i], feet, 2, self.weights, warmup=False), i, feet)
+
+    def metrics_all(self, x) -> list[dict]:
+        """:meth:`metrics` of every window (a window that starts another simulated once)."""
+        feet = feet_from_x(self.start, x)
+        runs = simulate_windows(self.model, self.refs, feet, 2, self.weights, warmup=False)
+        return [self._metrics(res, i, feet) for i, res in enumerate(runs)]
+
+    def _metrics(self, res, i: int, feet) -> dict:
+        ref, meas = self.refs[i], self.measured[i]
         n = res.traj.t.shape[0]
         err = res.wrench[:, :, :2] - meas[:n]
         rms = lambda a: float(np.sqrt(np.mean(np.square(a))))
@@ -133,7 +142,7 @@ class LoopFeetObjective:
                 + (m["stance_slip_m"] / SLIP_SCALE if self.charges_slip else 0.0))
 
     def __call__(self, x) -> float:
-        return float(np.mean([self.score(x, i) for i in range(len(self.refs))]))
+        return float(np.mean([self.cost(m) for m in self.metrics_all(x)]))
 
     def fingerprint(self) -> str:
         h = np.concatenate([np.r_[r.t[[0, -1]], r.z[0], r.z[-1]] for r in self.refs]
@@ -186,7 +195,7 @@ def calibrate_feet_loop(objective: LoopFeetObjective, generations: int = GENERAT
         res = minimize(objective, CMAES, config, evaluator=ev, checkpoint=checkpoint, resume=resume,
                        progress=progress, label="calibrating feet in the loop")
         backend = ev.backend
-    per = lambda v: [objective.metrics(v, i) for i in range(len(objective.refs))]
+    per = objective.metrics_all
     m0 = per(x0)
     start = float(np.mean([objective.cost(m) for m in m0]))   # = objective(x0), simulated once
     x = res.x if res.f <= start else x0

@@ -27,6 +27,7 @@ from ..analysis.metrics import point_rmse
 from ..contact.foot import Feet
 from ..control.weights import write_case3_weights_toml, write_weights_toml
 from ..simulate import N_GRF, Reference, simulate_case
+from ..window_runs import simulate_windows
 from .cmaes import CMAConfig, CMAES
 from .optimize import OptimizeResult, minimize
 from .parallel import Evaluator
@@ -58,16 +59,19 @@ class WeightsObjective:
     def run(self, x, ref: Reference):
         return simulate_case(self.model, ref, self.feet, 2, weights_from_x(x), warmup=False)
 
-    def score(self, x, ref: Reference) -> float:
-        res = self.run(x, ref)
+    def _score(self, res, ref: Reference) -> float:
         tr = res.traj
         if not tr.completed:
             left = (ref.t[-1] - tr.t[-1]) / (ref.t[-1] - ref.t[0])
             return FAIL_BASE_M + FAIL_SLOPE_M * float(left)
         return point_rmse(self.model, ref.z, tr.z)
 
+    def score(self, x, ref: Reference) -> float:
+        return self._score(self.run(x, ref), ref)
+
     def __call__(self, x) -> float:
-        return float(np.mean([self.score(x, r) for r in self.refs]))
+        runs = simulate_windows(self.model, self.refs, self.feet, 2, weights_from_x(x), warmup=False)
+        return float(np.mean([self._score(res, r) for res, r in zip(runs, self.refs)]))
 
     def fingerprint(self) -> str:
         h = np.concatenate([np.r_[r.t[[0, -1]], r.z[0], r.z[-1]] for r in self.refs])
