@@ -62,42 +62,42 @@ def test_toe_angle_follows_the_foot_up_and_kappa_of_it_down():
         assert r[8] == pytest.approx(d, rel=1e-6) and r[5] == pytest.approx(2.0 * r[8], rel=1e-12)
 
 
-def test_flat_toe_carries_the_closed_form_load():
-    """κ = 0, foot plantarflexed 40°, hinge 3 mm deep: a toe of length L lying (nearly) flat has
-    area L·d, so f_n = k_h (L d)^h; its centre of pressure is L/2 ahead of the hinge."""
-    L, d = 0.06, 0.003
-    shape = default_feet(MODEL, ends={"r": SoleEnds(L, 0.0)}).r
-    hinge = shape.hinge()
+L_TOE, D_TOE = 0.06, 0.003
+
+
+def flat_toe():
+    """The right foot with a κ = 0 toe L_TOE long, plantarflexed 40° with its hinge D_TOE deep:
+    (hinge (4,), ankle height oy m, foot angle th rad)."""
+    hinge = default_feet(MODEL, ends={"r": SoleEnds(L_TOE, 0.0)}).r.hinge()
     th = np.deg2rad(-40) - hinge[2]
-    hx, hy = hinge[:2]
-    oy = -d - (np.sin(th) * hx + np.cos(th) * hy)
+    return hinge, -D_TOE - (np.sin(th) * hinge[0] + np.cos(th) * hinge[1]), th
+
+
+def test_flat_toe_carries_the_closed_form_load():
+    """The flat toe (``flat_toe``) lies (nearly) flat with area L·d, so f_n = k_h (L d)^h; its
+    centre of pressure is L/2 ahead of the hinge."""
+    hinge, oy, th = flat_toe()
     t = toe_pose(hinge, 0.0, oy, th, 0, 0, 0)
     assert abs(t[2]) < EPS_RAD          # the toe lies flat (to ½ ε)
-    A, cx, cy = reference_wrench(toe_plate(L), ContactParams().as_array(), *t)[[4, 2, 3]]
-    assert A == pytest.approx(L * d, rel=0.02)
-    assert cx - t[0] == pytest.approx(L / 2, rel=0.02)
+    A, cx, cy = reference_wrench(toe_plate(L_TOE), ContactParams().as_array(), *t)[[4, 2, 3]]
+    assert A == pytest.approx(L_TOE * D_TOE, rel=0.02)
+    assert cx - t[0] == pytest.approx(L_TOE / 2, rel=0.02)
 
 
 def test_a_lifting_toe_keeps_a_load_the_soles_damping_would_cancel():
-    """The toe's damping is TOE_DAMPING of the sole's: the flat toe of the closed-form test, its
-    hinge rising at 0.5 m/s (a heel-off faster than the sole's damping lets a surface carry load),
-    carries k_h A^h − TOE_DAMPING a_h A · 0.5 (A = L d); with the sole's damping, nothing."""
-    L, d = 0.06, 0.003
-    shape = default_feet(MODEL, ends={"r": SoleEnds(L, 0.0)}).r
-    hinge = shape.hinge()
-    th = np.deg2rad(-40) - hinge[2]
-    hx, hy = hinge[:2]
-    oy = -d - (np.sin(th) * hx + np.cos(th) * hy)
-    fa = feet_arrays(MODEL, default_feet(MODEL, ends={"r": SoleEnds(L, 0.0), "l": SoleEnds(L, 0.0)}))
-    fs = friction_state()
+    """The toe's damping is TOE_DAMPING of the sole's: the flat toe, its hinge rising at 0.5 m/s
+    (a heel-off faster than the sole's damping lets a surface carry load), carries
+    k_h A^h − TOE_DAMPING a_h A · 0.5 (A = L d); with the sole's damping, nothing."""
+    hinge, oy, th = flat_toe()
     p = ContactParams().as_array()
-    t = _toe_frame(fa.hinge[0], 0.0, oy, th, 0.0, 0.5, 0.0)
-    fn = _foot_wrench_core(fa.toe[0], p, fs[2], *t[:6], TOE_DAMPING)[1]
-    A = L * d
+    fs = friction_state()
+    t = _toe_frame(hinge, 0.0, oy, th, 0.0, 0.5, 0.0)
+    fn = _foot_wrench_core(toe_plate(L_TOE), p, fs[2], *t[:6], TOE_DAMPING)[1]
+    A = L_TOE * D_TOE
     want = p[0] * A ** p[1] - TOE_DAMPING * p[2] * A * 0.5
     assert want > 0.5 * p[0] * A ** p[1]                   # most of the elastic load is left
     assert fn == pytest.approx(want, rel=0.05)
-    assert _foot_wrench_core(fa.toe[0], p, fs[2], *t[:6], 1.0)[1] == 0.0   # the sole's damping
+    assert _foot_wrench_core(toe_plate(L_TOE), p, fs[2], *t[:6], 1.0)[1] == 0.0   # the sole's damping
 
 
 @pytest.mark.parametrize("seed", range(6))
