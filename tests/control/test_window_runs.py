@@ -19,6 +19,16 @@ def windows(subject_inverse):
     return subject, default_feet(subject.model), short, long, later
 
 
+def test_a_reference_ends_on_its_grid(subject_inverse):
+    """The references stop at the last grid time at or before the window's end (the integrator's
+    step is then h itself, and windows with one start share their samples)."""
+    subject, inv = subject_inverse
+    w0 = subject.window[0]
+    ref = build_reference(subject, inv, (w0, w0 + 0.1237), 1e-3)
+    assert ref.t.shape == (124,) and ref.t[-1] <= w0 + 0.1237
+    np.testing.assert_allclose(np.diff(ref.t), 1e-3, rtol=1e-9)
+
+
 def test_the_cut_of_the_longer_run_is_the_shorter_runs_own(windows):
     subject, feet, short, long, later = windows
     assert wr.starts(short, long, 2) and not wr.starts(long, short, 2) and not wr.starts(later, long, 2)
