@@ -7,6 +7,10 @@
 
 __version__ = "0.1.0"
 
+from ._numba_cache import use_source_keyed_cache
+
+use_source_keyed_cache()
+
 
 def __getattr__(name):  # imported on use: `import gaitfd` and the CLI's --help stay fast
     if name in ("run_trial", "TrialRun"):
