@@ -30,8 +30,11 @@ def use_source_keyed_cache() -> None:
     """Point numba's cache at this version's folder (before any kernel module is imported)."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    folder = str(base / "gaitfd" / f"numba-{source_hash()}")
+    try:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+        folder = str(base / "gaitfd" / f"numba-{source_hash()}")
+    except (OSError, RuntimeError):   # no home folder, unreadable sources: numba's default
+        return
     os.environ["NUMBA_CACHE_DIR"] = folder          # also for spawned worker processes
     if "numba" in sys.modules:                      # numba read its config already
         from numba.core import config
