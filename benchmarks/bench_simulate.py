@@ -9,9 +9,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from gaitfd.contact.foot import FootShape, default_feet
-
 from gaitfd.contact.feet_toml import read_feet_toml
+from gaitfd.contact.foot import FootShape, default_feet
 from gaitfd.control.weights import read_weights_toml
 from gaitfd.inverse import run_inverse
 from gaitfd.io.trial import default_trial_path, load_trial, load_trial_spec

@@ -100,9 +100,9 @@ def tune_weights_stage(args, rep, out: Path, subject, inv, feet, summary: dict):
     from .calibrate.weights import WeightsObjective
 
     obj = WeightsObjective(subject.model, feet, refs)
-    per_window = {f"{a:.3f}-{b:.3f}": {"tuned_rmse_m": obj.score(np.log(tw.weights), r),
-                                       "uniform_rmse_m": obj.score(np.zeros(subject.model.ndof), r)}
-                  for (a, b), r in zip(wins, refs)}
+    tuned, uniform = obj.scores(np.log(tw.weights)), obj.scores(np.zeros(subject.model.ndof))
+    per_window = {f"{a:.3f}-{b:.3f}": {"tuned_rmse_m": t, "uniform_rmse_m": u}
+                  for (a, b), t, u in zip(wins, tuned, uniform)}
     summary["weights"] = {"weights": dict(zip(subject.model.coord_names, map(float, tw.weights))),
                           "objective_m": tw.cost_m, "uniform_objective_m": tw.uniform_cost_m,
                           "per_window": per_window, "generations": tw.generations, "popsize": tw.popsize,

@@ -12,9 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitfd.contact.foot import N_KNOTS, SIDES, ContactParams, Feet
-
 from gaitfd.contact.feet_toml import write_feet_toml
+from gaitfd.contact.foot import N_KNOTS, SIDES, ContactParams, Feet
 
 from .feet_objective import WEIGHTS, FeetBounds, feet_objective, feet_report
 from .ga import GAConfig, GeneticAlgorithm

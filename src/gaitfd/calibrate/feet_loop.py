@@ -128,9 +128,6 @@ class LoopFeetObjective:
                 "timing_bad_events": int(sum(ct[f]["missed_events"] + ct[f]["extra_events"] for f in ("r", "l"))),
                 "stance_slip_m": float(np.mean(slips)) if slips else 0.0}
 
-    def score(self, x, i: int) -> float:
-        return self.cost(self.metrics(x, i))
-
     def cost(self, m: dict) -> float:
         """The cost of one window's :meth:`metrics`."""
         if not m["completed"]:

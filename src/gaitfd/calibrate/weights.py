@@ -56,9 +56,6 @@ class WeightsObjective:
         self.feet = feet
         self.refs = list(refs)
 
-    def run(self, x, ref: Reference):
-        return simulate_case(self.model, ref, self.feet, 2, weights_from_x(x), warmup=False)
-
     def _score(self, res, ref: Reference) -> float:
         tr = res.traj
         if not tr.completed:
@@ -66,12 +63,14 @@ class WeightsObjective:
             return FAIL_BASE_M + FAIL_SLOPE_M * float(left)
         return point_rmse(self.model, ref.z, tr.z)
 
-    def score(self, x, ref: Reference) -> float:
-        return self._score(self.run(x, ref), ref)
+    def scores(self, x) -> list[float]:
+        """The case-2 point RMSE (m; a lost run: FAIL_BASE_M + FAIL_SLOPE_M × the window left) on
+        every reference (a window that starts another simulated once)."""
+        runs = simulate_windows(self.model, self.refs, self.feet, 2, weights_from_x(x), warmup=False)
+        return [self._score(res, r) for res, r in zip(runs, self.refs)]
 
     def __call__(self, x) -> float:
-        runs = simulate_windows(self.model, self.refs, self.feet, 2, weights_from_x(x), warmup=False)
-        return float(np.mean([self._score(res, r) for res, r in zip(runs, self.refs)]))
+        return float(np.mean(self.scores(x)))
 
     def fingerprint(self) -> str:
         h = np.concatenate([np.r_[r.t[[0, -1]], r.z[0], r.z[-1]] for r in self.refs])

@@ -37,8 +37,8 @@ from .toe import toe_plate
 
 N_KNOTS = 10            # spline points per foot (the paper's choice)
 N_PARAMS = 6            # the kernels' contact parameters: ContactParams.as_array()
-OPTIONAL_PARAMS = ("stiction_m",)
-TOE_KEYS = ("toe_m", "toe_ratio", "toe_angle_rad")   # optional per foot in feet.toml (no toe)   # feet.toml [contact] keys that may be left out (→ default)
+OPTIONAL_PARAMS = ("stiction_m",)   # feet.toml [contact] keys that may be left out (→ default)
+TOE_KEYS = ("toe_m", "toe_ratio", "toe_angle_rad")   # optional per foot in feet.toml (→ no toe)
 FRICTION_LAWS = {"viscous": 0.0, "stick-slip": 1e-3}   # --friction choice → stiction_m (m)
 SIDES = ("r", "l")      # row order of every per-foot array
 BC_TYPE = "natural"     # spline boundary condition (see the module docstring)
@@ -333,12 +333,10 @@ def default_foot_shape(model: Model, side: str, rounding_m: float = 0.005,
     """
     if side not in SIDES:
         raise ValueError(f"side must be 'r' or 'l', got {side!r}")
-    heel, tip = heel_toe_line(model, side)
-    x = np.linspace(heel[0], tip[0], N_KNOTS)
+    x, line = nominal_sole(model, side)
     u = np.linspace(-1.0, 1.0, N_KNOTS)
     if ends.toe_m > 0:
         u = np.minimum(u, 0.0)
-    line = np.interp(x, [heel[0], tip[0]], [heel[1], tip[1]])
     y = line + np.maximum(rounding_m * u ** 8, ends.heel_profile(x - x[0]))
     return FootShape(x, y, ends.toe_m, ends.toe_ratio, ends.toe_angle_rad)
 

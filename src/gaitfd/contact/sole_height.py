@@ -150,7 +150,7 @@ def heels_from_strikes(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[s
     for f in ("r", "l"):
         seg = model.feet[f]
         heel, tip = heel_toe_line(model, f)
-        beta = np.arctan2(tip[1] - heel[1], tip[0] - heel[0])
+        beta = heel_toe_angle(heel, tip)
         strikes = []
         for i in _plate_edges(fy[f], bw)[0]:
             theta, origin = frames(model, z[i])
