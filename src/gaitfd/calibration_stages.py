@@ -117,6 +117,7 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
     """CMA-ES over the soles and contact parameters on simulated case-2 runs (gaitfd.calibrate.
     feet_loop) from ``feet``; writes feet.toml (over the GA's), feet_boundaries.png and
     convergence_feet_loop.png; summary.json ``feet_loop``."""
+    from .analysis.contact_timing import replay_inputs
     from .analysis.figures import history_rows, plot_convergence
     from .calibrate.feet_loop import GENERATIONS, POPSIZE, LoopFeetObjective, calibrate_feet_loop
     from .contact.feet_toml import write_feet_toml
@@ -129,7 +130,8 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
                       for f in ("r", "l")], axis=1) for r in refs]
     rep.info(f"calibrating feet in the loop: CMA-ES (pycma), {GENERATIONS} generations × {POPSIZE}, seed "
              f"{args.seed}, simulated case 2 against the plates on " + ", ".join(f"{a:.3f}–{b:.3f} s" for a, b in wins))
-    obj = LoopFeetObjective(subject.model, feet, refs, meas, weights)
+    obj = LoopFeetObjective(subject.model, feet, refs, meas, weights,
+                            replay=replay_inputs(subject, inv.time, inv.measured))
     cal = calibrate_feet_loop(obj, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
                               checkpoint=out / FEET_LOOP_CHECKPOINT, resume=args.resume,
                               progress=rep.tty and not rep.quiet)

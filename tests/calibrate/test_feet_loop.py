@@ -73,3 +73,30 @@ def test_floating_soles_are_brought_down_to_the_plates_forces(problem):
     b = calibrate_feet_loop(obj, generations=10, popsize=8, seed=3, workers=1)
     np.testing.assert_array_equal(a.feet.r.y, b.feet.r.y)            # same seed, same feet
     assert a.feet.params == b.feet.params
+
+
+def test_replayed_contact_timing_beyond_tolerance_costs(problem, subject_inverse):
+    from gaitfd.analysis.contact_timing import replay_inputs, replay_timing
+    from gaitfd.calibrate.feet_loop import REPLAY_FREE_S, REPLAY_SCALE_S
+    from gaitfd.contact.feet_toml import read_feet_toml
+    from gaitfd.io.trial import default_trial_path
+
+    subject, inv = subject_inverse
+    model, ref, meas = problem
+    window = (float(ref.t[0]), float(ref.t[-1]))
+    start = read_feet_toml(default_trial_path().parent / "feet.toml")
+    obj = LoopFeetObjective(model, start, [ref], [meas], replay=replay_inputs(subject, inv.time, inv.measured, window))
+    x0 = bounds(start)[0]
+    low = x0.copy()
+    low[:20] = -LOWER_MM / 10                       # both soles 5 mm lower: earlier strikes, later toe-offs
+
+    def excess(x):  # from the summary's own replay report
+        ct = replay_timing(subject, feet_from_x(start, x), inv.time, inv.measured, window)
+        return sum(max(0.0, abs(e) - REPLAY_FREE_S) for f in "rl"
+                   for e in ct[f]["heel_strike_error_s"] + ct[f]["toe_off_error_s"] if e is not None)
+
+    assert obj.replay_excess_s(low) == pytest.approx(excess(low), abs=1e-12)
+    assert obj.replay_excess_s(low) > obj.replay_excess_s(x0) + 0.005
+    plain = np.mean([obj.cost(m) for m in obj.metrics_all(low)])
+    assert obj(low) == pytest.approx(plain + obj.replay_excess_s(low) / REPLAY_SCALE_S)
+    assert LoopFeetObjective(model, start, [ref], [meas]).replay_excess_s(low) == 0.0

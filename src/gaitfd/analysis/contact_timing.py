@@ -86,16 +86,23 @@ def contact_timing(t: np.ndarray, model_fn: np.ndarray, measured_fn: np.ndarray,
 MARGIN_S = 0.1  # the replay runs this far beyond the window on both sides (where data allow)
 
 
-def replay_timing(subject, feet, t_force, measured: dict, window=None, h: float = 1e-3, **kw) -> dict:
-    """:func:`contact_timing` of the contact model along the captured motion (kinematic replay of
-    ``subject.reference``, step h s) against the measured wrenches {foot: (m, 4)} at t_force, over
-    ``window`` (default the subject's) with MARGIN_S either side where both are known."""
+def replay_inputs(subject, t_force, measured: dict, window=None, h: float = 1e-3) -> tuple:
+    """(t, z, zd, measured normal forces (n, 2), window) for :func:`contact_timing` along the
+    captured motion (``subject.reference``, step h s) over ``window`` (default the subject's) with
+    MARGIN_S either side where both the motion and the wrenches {foot: (m, 4)} at t_force are known."""
     window = subject.window if window is None else window
     a = max(window[0] - MARGIN_S, float(t_force[0]), float(subject.time[0]))
     b = min(window[1] + MARGIN_S, float(t_force[-1]), float(subject.time[-1]))
     t = np.arange(a, b + 0.5 * h, h)
     t = t[t <= b]
     z, zd, _ = subject.reference(t)
-    fn = replay_normal_forces(subject.model, feet, z, zd)
     meas = np.column_stack([np.interp(t, t_force, measured[f][:, 1]) for f in FEET])
+    return t, z, zd, meas, tuple(window)
+
+
+def replay_timing(subject, feet, t_force, measured: dict, window=None, h: float = 1e-3, **kw) -> dict:
+    """:func:`contact_timing` of the contact model along the captured motion (kinematic replay)
+    against the plates (see :func:`replay_inputs`)."""
+    t, z, zd, meas, window = replay_inputs(subject, t_force, measured, window, h)
+    fn = replay_normal_forces(subject.model, feet, z, zd)
     return contact_timing(t, fn, meas, subject.model.total_mass * subject.model.gravity, window, **kw)

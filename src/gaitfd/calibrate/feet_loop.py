@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.contact_timing import TOLERANCE_S, contact_timing
+from ..analysis.contact_timing import TOLERANCE_S, contact_timing, replay_normal_forces
 from ..analysis.metrics import point_rmse, stance_slip
 from ..contact.foot import N_KNOTS, TOE_KEYS, Feet
 from ..simulate import Reference, simulate_case
@@ -52,6 +52,8 @@ SLIP_SCALE = 0.005           # m of stance slip per stance (issue 11's target) t
 FAIL_BASE, FAIL_SLOPE = 20.0, 40.0
 RMSE_CAP_M, CAP_SLOPE = 0.01, 5.0   # m; extra cost per cm of RMSE beyond the cap
 EVENT_COST = 0.5             # per contact event missed or added (a foot that scuffs in swing: 2)
+REPLAY_FREE_S = 0.015        # replayed events this close to the plates' cost nothing ...
+REPLAY_SCALE_S = 0.005       # ... and each 5 ms further costs 1 (the target is ±20 ms)
 N_X = 2 * N_KNOTS + 3        # + 2 toe angles when the start feet have toes
 TOE_ANGLE_SCALE = 0.1        # rad of toe angle per unit of x
 TOE_ANGLE_RANGE = 2.5        # ± this many units (± 0.25 rad) from the start's
@@ -92,8 +94,9 @@ class LoopFeetObjective:
     """Picklable, deterministic cost of x (see the module docstring) over the references; measured:
     per reference the plates' (fx, fy) per foot on its grid, (n, 2, 2) [foot, (fx, fy)]."""
 
-    def __init__(self, model, start: Feet, refs: list[Reference], measured: list, weights=None):
+    def __init__(self, model, start: Feet, refs: list[Reference], measured: list, weights=None, replay=None):
         self.model, self.start, self.refs = model, start, list(refs)
+        self.replay = replay
         self.measured = [np.asarray(m, float) for m in measured]
         self.weights = None if weights is None else np.asarray(weights, float)
         self.bw = model.total_mass * model.gravity
@@ -138,15 +141,28 @@ class LoopFeetObjective:
                 + m["timing_mean_abs_s"] / TOLERANCE_S + EVENT_COST * m["timing_bad_events"]
                 + (m["stance_slip_m"] / SLIP_SCALE if self.charges_slip else 0.0))
 
+    def replay_excess_s(self, x) -> float:
+        """Σ over the replayed contact events of max(0, |timing error| − REPLAY_FREE_S), s: the
+        candidate soles along the captured motion (``replay``: the output of
+        ``gaitfd.analysis.contact_timing.replay_inputs``; None: 0)."""
+        if self.replay is None:
+            return 0.0
+        t, z, zd, meas, window = self.replay
+        ct = contact_timing(t, replay_normal_forces(self.model, feet_from_x(self.start, x), z, zd), meas,
+                            self.bw, window)
+        return float(sum(max(0.0, abs(e) - REPLAY_FREE_S) for f in ("r", "l")
+                         for e in ct[f]["heel_strike_error_s"] + ct[f]["toe_off_error_s"] if e is not None))
+
     def __call__(self, x) -> float:
-        return float(np.mean([self.cost(m) for m in self.metrics_all(x)]))
+        return float(np.mean([self.cost(m) for m in self.metrics_all(x)])) + self.replay_excess_s(x) / REPLAY_SCALE_S
 
     def fingerprint(self) -> str:
         h = np.concatenate([np.r_[r.t[[0, -1]], r.z[0], r.z[-1]] for r in self.refs]
                            + [self.start.r.y, self.start.l.y, self.start.params.as_array(),
                               [getattr(s, k) for s in (self.start.r, self.start.l) for k in TOE_KEYS]]
                            + ([self.weights] if self.weights is not None else []))
-        return f"feetloop:{self.model.total_mass:.6f}:{np.round(h, 9).tobytes().hex()[:64]}"
+        tag = "" if self.replay is None else f":replay{self.replay[0][0]:.4f}-{self.replay[0][-1]:.4f}"
+        return f"feetloop:{self.model.total_mass:.6f}{tag}:{np.round(h, 9).tobytes().hex()[:64]}"
 
 
 @dataclass(frozen=True)
@@ -194,7 +210,7 @@ def calibrate_feet_loop(objective: LoopFeetObjective, generations: int = GENERAT
         backend = ev.backend
     per = objective.metrics_all
     m0 = per(x0)
-    start = float(np.mean([objective.cost(m) for m in m0]))   # = objective(x0), simulated once
+    start = float(np.mean([objective.cost(m) for m in m0])) + objective.replay_excess_s(x0) / REPLAY_SCALE_S  # = objective(x0)
     x = res.x if res.f <= start else x0
     return LoopFeetCalibration(feet_from_x(objective.start, x), min(res.f, start), start, m0,
                                m0 if x is x0 else per(x),
