@@ -12,6 +12,10 @@ windows) and scored, dimensionless, per window:
            + mean |contact timing error| / 20 ms + 0.5 × (missed + extra contact events)
            + mean stance slip / 5 mm   (stick-slip friction only)
 
+plus, once per candidate, Σ max(0, |e| − 15 ms) / 5 ms over the contact events e of the candidate
+soles along the captured motion (the ``contact_timing`` of summary.json; the target is ±20 ms:
+without it, a sole moved so that the simulated foot lands on time could land 57 ms late in the
+replay)
 (the tracking must stay within its target: beyond RMSE_CAP_M it costs CAP_SLOPE times more; GRF
 RMSE against the plates' forces, both feet pooled; contact timing of the simulated feet
 against the plates, ``gaitfd.analysis.contact_timing``: a foot that lands early or scuffs the
@@ -180,13 +184,18 @@ class LoopFeetCalibration:
     backend: str
     resumed_from: int
     optimize: OptimizeResult
+    start_replay_excess_s: float = 0.0
+    replay_excess_s: float = 0.0
 
     def summary(self) -> dict:
         p = self.feet.params
         return {"method": "loop", "objective": self.cost, "start_objective": self.start_cost,
                 "objective_terms": "RMSE / 1 cm + 5 × (RMSE − 1 cm) / 1 cm beyond 1 cm + vertical GRF RMSE / 5 % BW + horizontal GRF RMSE / 5 % BW + mean |contact timing error| / 20 ms + 0.5 per missed or extra contact event"
-                + (" + mean stance slip / 5 mm" if p.stiction_m > 0 else "") + ", per window",
+                + (" + mean stance slip / 5 mm" if p.stiction_m > 0 else "") + ", per window"
+                + f"; + Σ max(0, |replayed contact timing error| − {1000 * REPLAY_FREE_S:.0f} ms) / "
+                  f"{1000 * REPLAY_SCALE_S:.0f} ms along the captured motion",
                 "start": self.start_metrics, "calibrated": self.metrics,
+                "replay_timing_excess_s": {"start": self.start_replay_excess_s, "calibrated": self.replay_excess_s},
                 "contact_params": {"k_h": p.k_h, "h": p.h, "a_h": p.a_h, "mu_f": p.mu_f, "v_s": p.v_s,
                                    "stiction_m": p.stiction_m},
                 "toe_angle_rad": {"r": self.feet.r.toe_angle_rad, "l": self.feet.l.toe_angle_rad},
@@ -210,9 +219,10 @@ def calibrate_feet_loop(objective: LoopFeetObjective, generations: int = GENERAT
         backend = ev.backend
     per = objective.metrics_all
     m0 = per(x0)
-    start = float(np.mean([objective.cost(m) for m in m0])) + objective.replay_excess_s(x0) / REPLAY_SCALE_S  # = objective(x0)
+    e0 = objective.replay_excess_s(x0)
+    start = float(np.mean([objective.cost(m) for m in m0])) + e0 / REPLAY_SCALE_S   # = objective(x0)
     x = res.x if res.f <= start else x0
     return LoopFeetCalibration(feet_from_x(objective.start, x), min(res.f, start), start, m0,
                                m0 if x is x0 else per(x),
                                seed, popsize, res.generations, res.evaluations, time.perf_counter() - t0,
-                               backend, res.resumed_from, res)
+                               backend, res.resumed_from, res, e0, objective.replay_excess_s(x))
