@@ -12,10 +12,6 @@ windows) and scored, dimensionless, per window:
            + mean |contact timing error| / 20 ms + 0.5 × (missed + extra contact events)
            + mean stance slip / 5 mm   (stick-slip friction only)
 
-plus, once per candidate, Σ max(0, |e| − 15 ms) / 5 ms over the contact events e of the candidate
-soles along the captured motion (the ``contact_timing`` of summary.json; the target is ±20 ms:
-without it, a sole moved so that the simulated foot lands on time could land 57 ms late in the
-replay)
 (the tracking must stay within its target: beyond RMSE_CAP_M it costs CAP_SLOPE times more; GRF
 RMSE against the plates' forces, both feet pooled; contact timing of the simulated feet
 against the plates, ``gaitfd.analysis.contact_timing``: a foot that lands early or scuffs the
@@ -23,7 +19,11 @@ ground in swing costs; stance slip: ``gaitfd.analysis.metrics.stance_slip`` per 
 only when the law can hold a foot — with stick-slip friction a low μ that lets the feet slide to
 shed horizontal force then costs; the paper's viscous law must slide to carry any horizontal force,
 and charging it lost a corpus trial); a run that loses the motion scores
-FAIL_BASE + FAIL_SLOPE × the fraction of the window left. Design variables (CMA-ES, pycma): the 20
+FAIL_BASE + FAIL_SLOPE × the fraction of the window left. Once per candidate it also pays
+Σ max(0, |e| − REPLAY_FREE_S) / REPLAY_SCALE_S over the contact events e of its soles along the
+captured motion (the ``contact_timing`` of summary.json, whose target is ±20 ms: scored on the
+simulation alone, a heel moved so that the simulated foot lands on time landed 57 ms late in the
+replay). Design variables (CMA-ES, pycma): the 20
 ordinate offsets from the start soles (mm, within [−LOWER_MM, +UPPER_MM]), log k_h/k_h0 and
 log a_h/a_h0 (within ±ln 3), μ (within MU_RANGE), and with toes their angles (within
 ±TOE_ANGLE_RANGE × TOE_ANGLE_SCALE rad of the start's). Deterministic: same seed, same feet.
