@@ -61,6 +61,7 @@ def _row(name: str, out: Path, code: int, wall: float) -> dict:
                            "hgrf_percent_bw": c.get("grf_percent_bw", {}).get("measured", {})
                            .get("horizontal", {}).get("both"),
                            "peak_ratio": c.get("peak_vertical_force_ratio"), "slip_m": c.get("stance_slip_m"),
+                           "start_ratio": c.get("start_peak_vertical_force_ratio"),
                            "failure": c.get("failure")}
     return row
 
@@ -68,13 +69,13 @@ def _row(name: str, out: Path, code: int, wall: float) -> dict:
 def _table(rows: list[dict]) -> str:
     head = ("| trial | exit | window (s) | plates → feet | ID residual % BW | contact timing (ms) | case | "
             "completed | RMSE (cm) | vertical GRF RMSE r / l (% BW) | horizontal GRF RMSE (% BW) | "
-            "peak force ratio r / l | stance slip r / l (mm) | wall (s) |")
-    lines = [head, "|" + "|".join(["---"] * 14) + "|"]
+            "peak force ratio r / l | first 50 ms peak ratio r / l | stance slip r / l (mm) | wall (s) |")
+    lines = [head, "|" + "|".join(["---"] * 15) + "|"]
     for r in rows:
         cases = r.get("cases") or {"—": {}}
         for i, (k, c) in enumerate(cases.items()):
             v = c.get("vgrf_percent_bw") or {}
-            pk, sl = c.get("peak_ratio") or {}, c.get("slip_m") or {}
+            pk, sl, st = c.get("peak_ratio") or {}, c.get("slip_m") or {}, c.get("start_ratio") or {}
             first = i == 0
             done = {True: "yes", False: "no"}.get(c.get("completed"), "—")
             if c.get("lost"):
@@ -87,6 +88,7 @@ def _table(rows: list[dict]) -> str:
                 f"{_fmt(v.get('r'), 1, 1)} / {_fmt(v.get('l'), 1, 1)}" if v else "—",
                 _fmt(c.get("hgrf_percent_bw"), 1, 1),
                 f"{_fmt(pk.get('r'), 1)} / {_fmt(pk.get('l'), 1)}" if pk else "—",
+                f"{_fmt(st.get('r'), 1)} / {_fmt(st.get('l'), 1)}" if st else "—",
                 f"{_fmt(sl.get('r'), 1000, 0)} / {_fmt(sl.get('l'), 1000, 0)}" if sl else "—",
                 f"{r['wall_s']:.0f}" if first else ""]) + " |")
     return "\n".join(lines)

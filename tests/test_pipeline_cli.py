@@ -38,6 +38,13 @@ def test_simulate_meets_the_paper_ordering_with_the_shipped_calibration(simulate
     assert set(c2["joint_angle_rmse_deg"]) == {"trunk", "r_hip", "r_knee", "r_ankle", "l_hip", "l_knee",
                                                "l_ankle", "neck", "r_shoulder", "r_elbow", "l_shoulder", "l_elbow"}
     assert max(c2["joint_angle_rmse_deg"].values()) < 3.0
+    sim, meas = read_sto(simulated / "case2_grf.sto"), read_sto(simulated / "grf.sto")
+    for f in "rl":   # the start's peak force, against the files written (measured 2.25 / 0.73 with the shipped files)
+        t0 = sim.time[0]
+        first = sim.column(f"{f}_fy")[sim.time <= t0 + 0.05].max()
+        plates = meas.column(f"{f}_fy")[(meas.time >= t0 - 1e-9) & (meas.time <= t0 + 0.05)].max()
+        assert c2["start_peak_vertical_force_ratio"][f] == pytest.approx(first / plates, rel=1e-3)
+        assert 0.3 < c2["start_peak_vertical_force_ratio"][f] < 3.0
     k = read_sto(simulated / "case2_kinematics.sto")
     assert k.in_degrees and k.names[:3] == ("x", "y", "trunk")
     assert k.time[0] == pytest.approx(s["window"]["start_s"])

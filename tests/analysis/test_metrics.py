@@ -1,12 +1,12 @@
 """The field's measures of a simulated case: marker RMSE against captured markers, GRF RMSE per
-component in % body weight, centre-of-pressure error."""
+component in % body weight, centre-of-pressure error, the start's peak force."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from gaitfd.analysis.metrics import grf_errors, marker_rmse
+from gaitfd.analysis.metrics import grf_errors, marker_rmse, start_peak_ratio
 from gaitfd.model.human import generic_human
 from gaitfd.model.kinematics import points_world
 
@@ -57,3 +57,14 @@ def test_grf_errors_per_component_in_body_weight():
     assert 0 < g["cop_samples"]["l"] < t.size                          # only where the foot is loaded
     sim[:, 1, 1] = 0.0                                                  # a foot that never touches
     assert grf_errors(t, sim, t, ref, bw)["cop_rmse_m"]["l"] is None
+
+
+def test_start_peak_ratio_over_the_first_50_ms():
+    t_ref = np.linspace(0.5, 1.5, 1001)                                # plates, 1 kHz
+    landing = 8000.0 * np.clip(t_ref - 0.6, 0, None)                   # a heel strike at 0.6 s: 8 N/ms
+    t = np.arange(0.6, 1.0, 1e-3)                                      # simulation from 0.6 s
+    sim = 1.5 * np.interp(t, t_ref, landing)
+    sim[100] = 5000.0                                                  # a spike after 50 ms: not counted
+    assert start_peak_ratio(t, sim, t_ref, landing) == pytest.approx(1.5)   # 600 N / 400 N
+    assert start_peak_ratio(t + 0.2, sim, t_ref, landing) == pytest.approx(1.5 * 400 / 2000)
+    assert start_peak_ratio(t, sim, t_ref, 0 * landing) is None        # an unloaded foot has no ratio

@@ -102,6 +102,15 @@ def stance_slip(model, t, z, zd, wrench, feet=None, min_fraction: float = 0.1) -
     return out
 
 
+def start_peak_ratio(t, fy, t_ref, fy_ref, span_s: float = 0.05, min_N: float = 1.0):
+    """Simulated over measured peak vertical force (N, both on their own times s) in the first
+    ``span_s`` of the simulation; None where the measured foot carries less than ``min_N`` then."""
+    a, b = t[0] - 1e-9, t[0] + span_s + 1e-9
+    meas = fy_ref[(t_ref >= a) & (t_ref <= b)]
+    peak = float(meas.max()) if meas.size else 0.0
+    return float(fy[(t >= a) & (t <= b)].max()) / peak if peak >= min_N else None
+
+
 def base_residuals(model, z, zd, zdd, wrench) -> np.ndarray:
     """(n, 3) base rows of M z̈ − Q − Q_contact on a simulated trajectory (N, N, N·m), Q_contact from
     the feet's recorded wrenches (n, 2, 4) [fx, fy, px, mz] (the joint torques have no base rows):
@@ -166,6 +175,8 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
         "peak_vertical_force_N": {f: float(result.wrench[:, k, 1].max()) for k, f in enumerate(("r", "l"))},
         "peak_vertical_force_ratio": {f: (float(result.wrench[:, k, 1].max()) / peak_meas[f] if peak_meas[f] > 0 else None)
                                       for k, f in enumerate(("r", "l"))},
+        "start_peak_vertical_force_ratio": {f: start_peak_ratio(tr.t, result.wrench[:, k, 1], t_id, measured[f][:, 1],
+                                                                 min_N=0.02 * bw) for k, f in enumerate(("r", "l"))},
         "stance_slip_m": {f: (max(slips[f]) if slips[f] else 0.0) for f in ("r", "l")},
         "stance_slip_per_stance_m": slips,
         "joint_torque_rmse_Nm": {names[3 + j]: _rms(result.u[:, j] - tau_ref[:, j]) for j in range(model.ndof - 3)},
