@@ -50,7 +50,7 @@ LOWER_MM, UPPER_MM = 5.0, 15.0
 LOG_RANGE = np.log(3.0)
 MU_RANGE = (0.2, 0.9)
 SIGMA0 = 0.3                 # in the scaled space (1 = 10 mm, or a factor e, or Δμ = 1)
-GENERATIONS, POPSIZE = 30, 12
+GENERATIONS, POPSIZE = 45, 12
 SCALES = (0.01, 0.05, 0.05)  # m, body weights, body weights
 SLIP_SCALE = 0.005           # m of stance slip per stance (issue 11's target) that costs 1
 FAIL_BASE, FAIL_SLOPE = 20.0, 40.0
