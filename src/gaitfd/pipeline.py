@@ -212,7 +212,7 @@ def run_cases(rep, subject, inv, feet, weights, cases, step_ms=1.0, grf_weights=
     tuned weights or None; lost: a LossLimits, default the defaults) and build summary.json;
     returns (reference, {case: CaseResult}, summary)."""
     from .analysis.metrics import captured_markers, case_metrics
-    from .analysis.contact_timing import replay_timing
+    from .analysis.contact_timing import replay_timing, timing_problems
     from .simulate import CASES, LossLimits, build_reference, simulate_case
     from .variants import add_variants
 
@@ -247,6 +247,10 @@ def run_cases(rep, subject, inv, feet, weights, cases, step_ms=1.0, grf_weights=
     summary["contact_timing"] = {"note": "the contact model along the captured motion (kinematic replay) vs the "
                                          "plates: heel strike / toe-off errors, s, model minus plates",
                                  **replay_timing(subject, feet, inv.time, inv.measured)}
+    problems = timing_problems(summary["contact_timing"])
+    if problems:
+        rep.info("gaitfd: warning: along the captured motion the feet do not meet the ground when the plates "
+                 "say: " + "; ".join(problems))
     markers = captured_markers(subject)
     summary["cases"] = {str(k): case_metrics(model, feet, ref, r, inv.measured, inv.consistent,
                                              inv.tau_consistent, inv.time, markers) for k, r in done.items()}

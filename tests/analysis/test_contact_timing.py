@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from gaitfd.analysis.contact_timing import contact_timing
+from gaitfd.analysis.contact_timing import contact_timing, timing_problems
 from gaitfd.analysis.metrics import stance_slip
 from gaitfd.model.human import generic_human
 from gaitfd.model.kinematics import frames, points_world
@@ -28,8 +28,11 @@ def test_matching_contacts_hold_and_shifted_ones_are_measured():
     assert r["contact_while_unloaded_s"] == pytest.approx(0.02, abs=2e-3)
     assert r["no_contact_while_loaded_s"] == pytest.approx(0.05, abs=2e-3)
     assert rep["l"]["max_abs_error_s"] == 0.0 and not rep["holds"] and rep["max_abs_error_s"] == pytest.approx(0.03)
+    assert timing_problems(rep) == ["right heel strike 30 ms late",
+                                    "right foot: 2 contact event(s) the plates do not have "
+                                    "(20 ms in contact while its plate reads zero)"]  # the 20 ms toe-off is within
     within = contact_timing(t, np.column_stack([_box(t, 0.21, 0.79), meas[:, 1]]), meas, BW)
-    assert within["holds"]                                              # 10 ms: inside ±20 ms
+    assert within["holds"] and timing_problems(within) == []           # 10 ms: inside ±20 ms
 
 
 def test_a_stance_missed_by_the_model_is_counted_and_the_window_bounds_events():
@@ -38,6 +41,7 @@ def test_a_stance_missed_by_the_model_is_counted_and_the_window_bounds_events():
     model = np.column_stack([np.zeros_like(t), meas[:, 1]])
     rep = contact_timing(t, model, meas, BW)
     assert rep["r"]["missed_events"] == 2 and rep["r"]["heel_strike_error_s"] == [None]
+    assert timing_problems(rep) == ["right foot: 2 measured contact event(s) with no model contact"]
     assert contact_timing(t, model, meas, BW, window=(0.85, 1.5))["r"]["missed_events"] == 0
 
 

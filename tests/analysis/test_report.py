@@ -46,6 +46,11 @@ SUMMARY = {
                          "joint_moment_peak_Nm": {"r_hip": -59.8}},
     "feet": {"per_foot": {"r": {"normal_N": 257.6, "tangential_N": 94.9, "moment_Nm": 45.5, "normal_pct_bw": 36.2}}},
     "cases": {"1": _case(0.0137), "2": _case(0.00827), "3": _case(0.4818, completed=False)},
+    "contact_timing": {"tolerance_s": 0.02, "max_abs_error_s": 0.031, "holds": False,
+                       "r": {"heel_strike_error_s": [-0.031], "toe_off_error_s": [0.004], "missed_events": 0,
+                             "extra_events": 0},
+                       "l": {"heel_strike_error_s": [0.002], "toe_off_error_s": [], "missed_events": 0,
+                             "extra_events": 2, "contact_while_unloaded_s": 0.012}},
     "settings": {"cases": [1, 2, 3], "step_ms": 1.0, "feet": "default", "weights": "feet/weights.toml",
                  "gains": {"cp": 1e3, "cv": 63.2, "kp": 1e3}},
 }
@@ -89,6 +94,8 @@ def test_report_reads_like_a_results_section(tmp_path, figure_files):
                                    "Ground reactions", "Settings")]
     assert pos == sorted(pos)
     assert "segment head has no landmarks" in text and "default soles" in text and "Neck" in text
+    assert ("right heel strike 31 ms early; left foot: 2 contact event(s) the plates do not have (12 ms in "
+            "contact while its plate reads zero)") in text
     assert "Case 3 failed at 1.03 s: hip below 0.4 m" in text and 'class="fail"' in text
     assert "0.618–1.852 s (1.234 s)" in text and "from a right heel strike to the next" in text
     # the headline: cm, % BW, "none", speed; the paper's Table 3 beside it

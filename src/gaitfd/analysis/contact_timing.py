@@ -77,9 +77,28 @@ def contact_timing(t: np.ndarray, model_fn: np.ndarray, measured_fn: np.ndarray,
                   "missed_events": missed, "extra_events": extra_hs + extra_to,
                   "contact_while_unloaded_s": false_s, "no_contact_while_loaded_s": missing_s}
         worst = max(worst, worst_f)
-        ok &= worst_f <= tolerance_s and missed == 0 and extra_hs + extra_to == 0
+        ok &= worst_f <= tolerance_s + 1e-9 and missed == 0 and extra_hs + extra_to == 0  # 1e-9: edges on a grid
     out["max_abs_error_s"] = worst
     out["holds"] = bool(ok)
+    return out
+
+
+def timing_problems(report: dict) -> list[str]:
+    """Why a :func:`contact_timing` report does not hold, one phrase per foot and kind (empty if it
+    holds): events beyond the tolerance, measured events the model misses, model events the plates
+    do not have."""
+    tol, out = report.get("tolerance_s", TOLERANCE_S), []
+    for f, side in zip(FEET, ("right", "left")):
+        r = report.get(f) or {}
+        for kind, key in (("heel strike", "heel_strike_error_s"), ("toe-off", "toe_off_error_s")):
+            for e in r.get(key, []):
+                if e is not None and abs(e) > tol + 1e-9:
+                    out.append(f"{side} {kind} {1000 * abs(e):.0f} ms {'early' if e < 0 else 'late'}")
+        if r.get("missed_events"):
+            out.append(f"{side} foot: {r['missed_events']} measured contact event(s) with no model contact")
+        if r.get("extra_events"):
+            out.append(f"{side} foot: {r['extra_events']} contact event(s) the plates do not have "
+                       f"({1000 * r.get('contact_while_unloaded_s', 0.0):.0f} ms in contact while its plate reads zero)")
     return out
 
 

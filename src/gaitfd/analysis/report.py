@@ -17,6 +17,7 @@ from pathlib import Path
 from gaitfd import __version__
 from gaitfd.io.atomic import atomic_write_text
 
+from .contact_timing import timing_problems
 from .report_format import case_sort_key, coordinate_qty, e, get, image, label, number, qty, table
 
 #: The paper's Table 3 (Mouzo et al. 2015): point RMSE of each case (m).
@@ -190,9 +191,9 @@ def _warnings(summary: Mapping, cases: Mapping) -> str:
         items.append("No case-2 weights: uniform weights were used (run gaitfd tune-weights).")
     ct = summary.get("contact_timing") or {}
     if ct and not ct.get("holds", True):
-        items.append(f"Along the captured motion the model's feet meet the ground up to "
-                     f"{number(1000 * ct.get('max_abs_error_s', 0.0), 0)} ms away from when the plates say "
-                     f"(target ±{number(1000 * ct.get('tolerance_s', 0.02), 0)} ms; contact_timing in summary.json).")
+        items.append("Along the captured motion the model's feet do not meet the ground when the plates say: "
+                     + "; ".join(timing_problems(ct)) + f" (target ±{number(1000 * ct.get('tolerance_s', 0.02), 0)} "
+                     "ms, no contact the plates do not have; contact_timing in summary.json).")
     fixed = get(summary, "ik", "fixed_coordinates") or []
     if fixed:
         items.append("Kept at neutral (no landmarks): " + ", ".join(label(c) for c in fixed) + ".")
