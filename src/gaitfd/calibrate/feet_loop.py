@@ -157,8 +157,12 @@ class LoopFeetObjective:
         return float(sum(max(0.0, abs(e) - REPLAY_FREE_S) for f in ("r", "l")
                          for e in ct[f]["heel_strike_error_s"] + ct[f]["toe_off_error_s"] if e is not None))
 
+    def total(self, metrics: list[dict], replay_excess_s: float) -> float:
+        """The objective from every window's :meth:`metrics` and the :meth:`replay_excess_s`."""
+        return float(np.mean([self.cost(m) for m in metrics])) + replay_excess_s / REPLAY_SCALE_S
+
     def __call__(self, x) -> float:
-        return float(np.mean([self.cost(m) for m in self.metrics_all(x)])) + self.replay_excess_s(x) / REPLAY_SCALE_S
+        return self.total(self.metrics_all(x), self.replay_excess_s(x))
 
     def fingerprint(self) -> str:
         h = np.concatenate([np.r_[r.t[[0, -1]], r.z[0], r.z[-1]] for r in self.refs]
@@ -220,7 +224,7 @@ def calibrate_feet_loop(objective: LoopFeetObjective, generations: int = GENERAT
     per = objective.metrics_all
     m0 = per(x0)
     e0 = objective.replay_excess_s(x0)
-    start = float(np.mean([objective.cost(m) for m in m0])) + e0 / REPLAY_SCALE_S   # = objective(x0)
+    start = objective.total(m0, e0)   # = objective(x0), simulated once
     x = res.x if res.f <= start else x0
     return LoopFeetCalibration(feet_from_x(objective.start, x), min(res.f, start), start, m0,
                                m0 if x is x0 else per(x),
