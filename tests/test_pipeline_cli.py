@@ -45,6 +45,11 @@ def test_simulate_meets_the_paper_ordering_with_the_shipped_calibration(simulate
         plates = meas.column(f"{f}_fy")[(meas.time >= t0 - 1e-9) & (meas.time <= t0 + 0.05)].max()
         assert c2["start_peak_vertical_force_ratio"][f] == pytest.approx(first / plates, rel=1e-3)
         assert 0.3 < c2["start_peak_vertical_force_ratio"][f] < 3.0
+    # the captured motion's own stance slip on the soles (measured 37 / 16 mm), beside the simulated
+    ct = s["contact_timing"]
+    for f in "rl":
+        assert ct["captured_stance_slip_m"][f] == max(ct["captured_stance_slip_per_stance_m"][f])
+        assert 0.005 < ct["captured_stance_slip_m"][f] < 0.1
     k = read_sto(simulated / "case2_kinematics.sto")
     assert k.in_degrees and k.names[:3] == ("x", "y", "trunk")
     assert k.time[0] == pytest.approx(s["window"]["start_s"])

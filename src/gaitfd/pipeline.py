@@ -211,7 +211,7 @@ def run_cases(rep, subject, inv, feet, weights, cases, step_ms=1.0, grf_weights=
     """Run the cases (feet: a Feet; weights: case 2's or None for uniform; case3_weights: case 3's
     tuned weights or None; lost: a LossLimits, default the defaults) and build summary.json;
     returns (reference, {case: CaseResult}, summary)."""
-    from .analysis.metrics import captured_markers, case_metrics
+    from .analysis.metrics import captured_markers, captured_stance_slip, case_metrics
     from .analysis.contact_timing import replay_timing, timing_problems
     from .simulate import CASES, LossLimits, build_reference, simulate_case
     from .variants import add_variants
@@ -247,6 +247,9 @@ def run_cases(rep, subject, inv, feet, weights, cases, step_ms=1.0, grf_weights=
     summary["contact_timing"] = {"note": "the contact model along the captured motion (kinematic replay) vs the "
                                          "plates: heel strike / toe-off errors, s, model minus plates",
                                  **replay_timing(subject, feet, inv.time, inv.measured)}
+    slips = captured_stance_slip(subject, feet, inv.time, inv.measured)
+    summary["contact_timing"]["captured_stance_slip_m"] = {f: max(v, default=0.0) for f, v in slips.items()}
+    summary["contact_timing"]["captured_stance_slip_per_stance_m"] = slips
     problems = timing_problems(summary["contact_timing"])
     if problems:
         rep.info("gaitfd: warning: along the captured motion the feet do not meet the ground when the plates "

@@ -68,3 +68,38 @@ def test_start_peak_ratio_over_the_first_50_ms():
     assert start_peak_ratio(t, sim, t_ref, landing) == pytest.approx(1.5)   # 600 N / 400 N
     assert start_peak_ratio(t + 0.2, sim, t_ref, landing) == pytest.approx(1.5 * 400 / 2000)
     assert start_peak_ratio(t, sim, t_ref, 0 * landing) is None        # an unloaded foot has no ratio
+
+
+def test_captured_stance_slip_is_the_replayed_feet_sliding(subject_inverse):
+    """The captured motion's own stance slip on the shipped soles, against finite differences of
+    the foot's material point under the contact model's centre of pressure."""
+    from gaitfd.analysis.contact_timing import replay_inputs
+    from gaitfd.analysis.metrics import captured_stance_slip
+    from gaitfd.contact.feet_toml import read_feet_toml
+    from gaitfd.contact.volumetric import contact_series
+    from gaitfd.io.trial import default_trial_path
+    from gaitfd.model.kinematics import frames
+
+    subject, inv = subject_inverse
+    model = subject.model
+    feet = read_feet_toml(default_trial_path().parent / "feet.toml")  # no toes
+    slips = captured_stance_slip(subject, feet, inv.time, inv.measured)
+    assert [len(slips["r"]), len(slips["l"])] == [1, 2]  # the window: a right stance, two left ones
+    h = 1e-3
+    t, z, _, meas, (w0, w1) = replay_inputs(subject, inv.time, inv.measured, h=h)
+    px = contact_series(model, feet, z, subject.reference(t)[1])[:, :, 2]
+    bw = model.total_mass * model.gravity
+    for k, f in enumerate(("r", "l")):
+        seg = model.feet[f]
+        total = 0.0
+        for i in np.flatnonzero((t >= w0) & (t <= w1) & (meas[:, k] > 0.1 * bw)):
+            th, o = frames(model, z[i])
+            c, s = np.cos(th[seg]), np.sin(th[seg])
+            local = np.array([[c, s], [-s, c]]) @ (np.array([px[i, k], 0.0]) - o[seg])
+            xs = []
+            for j in (i - 1, i + 1):
+                th_j, o_j = frames(model, z[j])
+                xs.append(o_j[seg, 0] + np.cos(th_j[seg]) * local[0] - np.sin(th_j[seg]) * local[1])
+            total += abs(xs[1] - xs[0]) / 2.0
+        assert sum(slips[f]) == pytest.approx(total, rel=1e-3), f
+        assert sum(slips[f]) > 0.005  # the captured stance feet slide under rigid soles

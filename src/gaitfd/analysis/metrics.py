@@ -102,6 +102,22 @@ def stance_slip(model, t, z, zd, wrench, feet=None, min_fraction: float = 0.1) -
     return out
 
 
+def captured_stance_slip(subject, feet: Feet, t_force, measured: dict, h: float = 1e-3) -> dict:
+    """:func:`stance_slip` (m, per foot and stance) of the captured motion itself on ``feet`` over
+    the subject's window: each foot loaded where its plate's force {foot: (m, 4) at t_force s}
+    reads above 10 % BW, under the contact model's centre of pressure along the kinematic replay.
+    A simulation that tracked the motion exactly would slide this much."""
+    from ..contact.volumetric import contact_series
+    from .contact_timing import replay_inputs
+
+    t, z, zd, meas, (w0, w1) = replay_inputs(subject, t_force, measured, h=h)
+    k = (t >= w0 - 1e-9) & (t <= w1 + 1e-9)
+    t, z, zd = t[k], z[k], zd[k]
+    wrench = contact_series(subject.model, feet, z, zd)
+    wrench[:, :, 1] = meas[k]
+    return stance_slip(subject.model, t, z, zd, wrench, feet)
+
+
 def start_peak_ratio(t, fy, t_ref, fy_ref, span_s: float = 0.05, min_N: float = 1.0):
     """Simulated over measured peak vertical force (N, both on their own times s) in the first
     ``span_s`` of the simulation; None where the measured foot carries less than ``min_N`` then."""
