@@ -54,6 +54,7 @@ def _row(name: str, out: Path, code: int, wall: float) -> dict:
     row["id_residual_percent_bw"] = 100 * idd.get("residual_force_rms_N", float("nan")) / bw
     ct = s.get("contact_timing", {})
     row["timing_ms"] = 1000 * ct["max_abs_error_s"] if "max_abs_error_s" in ct else None
+    row["captured_slip_m"] = ct.get("captured_stance_slip_m")
     row["cases"] = {}
     for k, c in sorted(s.get("cases", {}).items()):
         row["cases"][k] = {"completed": c.get("completed"), "lost": c.get("lost"), "rmse_m": c.get("rmse_m"),
@@ -67,16 +68,18 @@ def _row(name: str, out: Path, code: int, wall: float) -> dict:
 
 
 def _table(rows: list[dict]) -> str:
-    head = ("| trial | exit | window (s) | plates → feet | ID residual % BW | contact timing (ms) | case | "
+    head = ("| trial | exit | window (s) | plates → feet | ID residual % BW | contact timing (ms) | "
+            "captured stance slip r / l (mm) | case | "
             "completed | RMSE (cm) | vertical GRF RMSE r / l (% BW) | horizontal GRF RMSE (% BW) | "
             "peak force ratio r / l | first 50 ms peak ratio r / l | stance slip r / l (mm) | wall (s) |")
-    lines = [head, "|" + "|".join(["---"] * 15) + "|"]
+    lines = [head, "|" + "|".join(["---"] * 16) + "|"]
     for r in rows:
         cases = r.get("cases") or {"—": {}}
         for i, (k, c) in enumerate(cases.items()):
             v = c.get("vgrf_percent_bw") or {}
             pk, sl, st = c.get("peak_ratio") or {}, c.get("slip_m") or {}, c.get("start_ratio") or {}
             first = i == 0
+            cs = r.get("captured_slip_m") or {}
             done = {True: "yes", False: "no"}.get(c.get("completed"), "—")
             if c.get("lost"):
                 done = f"lost at {c['failure']['time_s']:.2f} s"
@@ -84,7 +87,9 @@ def _table(rows: list[dict]) -> str:
                 r["trial"] if first else "", str(r["exit"]) if first else "",
                 r.get("window", "—") if first else "", r.get("plates", "—") if first else "",
                 _fmt(r.get("id_residual_percent_bw"), 1, 1) if first else "",
-                _fmt(r.get("timing_ms"), 1, 0) if first else "", k, done, _fmt(c.get("rmse_m"), 100),
+                _fmt(r.get("timing_ms"), 1, 0) if first else "",
+                (f"{_fmt(cs.get('r'), 1000, 0)} / {_fmt(cs.get('l'), 1000, 0)}" if cs else "—") if first else "",
+                k, done, _fmt(c.get("rmse_m"), 100),
                 f"{_fmt(v.get('r'), 1, 1)} / {_fmt(v.get('l'), 1, 1)}" if v else "—",
                 _fmt(c.get("hgrf_percent_bw"), 1, 1),
                 f"{_fmt(pk.get('r'), 1)} / {_fmt(pk.get('l'), 1)}" if pk else "—",
