@@ -75,11 +75,11 @@ def _table(rows: list[dict]) -> str:
     lines = [head, "|" + "|".join(["---"] * 16) + "|"]
     for r in rows:
         cases = r.get("cases") or {"—": {}}
+        cs = r.get("captured_slip_m") or {}
         for i, (k, c) in enumerate(cases.items()):
             v = c.get("vgrf_percent_bw") or {}
             pk, sl, st = c.get("peak_ratio") or {}, c.get("slip_m") or {}, c.get("start_ratio") or {}
             first = i == 0
-            cs = r.get("captured_slip_m") or {}
             done = {True: "yes", False: "no"}.get(c.get("completed"), "—")
             if c.get("lost"):
                 done = f"lost at {c['failure']['time_s']:.2f} s"
