@@ -29,7 +29,9 @@ def _case(rmse, completed=True, **kw):
                                       "cop_rmse_m": {"r": 0.0415, "l": None}, "cop_samples": {"r": 741, "l": 0}}
                             for against in ("measured", "consistent")},
          "marker_rmse": {"mean_m": 0.0155, "per_marker_m": {"R.ASIS": 0.013}, "frames": 74},
-         "peak_vertical_force_N": {"r": 869.0, "l": 1058.0}}
+         "peak_vertical_force_N": {"r": 869.0, "l": 1058.0},
+         "peak_vertical_force_ratio": {"r": 1.08, "l": 0.94}, "start_peak_vertical_force_ratio": {"r": 1.85, "l": None},
+         "stance_slip_m": {"r": 0.0274, "l": 0.0168}}
     c.update(kw)
     return c
 
@@ -50,7 +52,8 @@ SUMMARY = {
                        "r": {"heel_strike_error_s": [-0.031], "toe_off_error_s": [0.004], "missed_events": 0,
                              "extra_events": 0},
                        "l": {"heel_strike_error_s": [0.002], "toe_off_error_s": [], "missed_events": 0,
-                             "extra_events": 2, "contact_while_unloaded_s": 0.012}},
+                             "extra_events": 2, "contact_while_unloaded_s": 0.012},
+                       "captured_stance_slip_m": {"r": 0.0375, "l": 0.0156}},
     "settings": {"cases": [1, 2, 3], "step_ms": 1.0, "feet": "default", "weights": "feet/weights.toml",
                  "gains": {"cp": 1e3, "cv": 63.2, "kp": 1e3}},
 }
@@ -110,6 +113,9 @@ def test_report_reads_like_a_results_section(tmp_path, figure_files):
     assert ">0.970 cm<" in base and ">1.51°<" in base and base.count("data:image/png") == 1
     grf = text[text.index("Ground reactions"):]
     assert ">4.15 cm<" in grf and ">13.3 % BW<" in grf and ">1058 N<" in grf
+    assert ">1.08 ×<" in grf and ">1.85 ×<" in grf and ">27 mm<" in grf
+    assert "First 50 ms: peak ÷ measured, left foot</td><td>—<" in grf  # an unloaded foot: no ratio
+    assert "the captured motion itself on these soles: right foot 38 mm, left foot 16 mm" in grf
     assert "Cp = 1000 s⁻², Cv = 63.2 s⁻¹, Kp = 1000 s⁻¹" in text
     assert "Other figures" in text                     # a figure of no section is still shown
     visible = _visible(text)

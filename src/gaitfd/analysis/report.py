@@ -238,7 +238,7 @@ def render_report(title: str, summary: Mapping, figures: Sequence = (),
         parts.append("<h2>Forward dynamic analysis: headline</h2>")
         parts.append(_headline(summary, cases))
         parts.append(_pair(figs, "headline", _table3(summary, cases)))
-        parts.append(S.tracking_sections(figs, cases, _pair))
+        parts.append(S.tracking_sections(figs, cases, _pair, get(summary, "contact_timing", "captured_stance_slip_m")))
     else:
         parts.append('<p class="note">No forward dynamic analysis in this run yet (inverse analysis only).</p>')
     parts.append(S.inverse_sections(figs, summary, _pair))

@@ -20,7 +20,9 @@ def _case_columns(cases: Mapping, field: str) -> tuple[list[str], list[str]]:
     return keys, names
 
 
-def tracking_sections(figs: dict, cases: Mapping, pair) -> str:
+def tracking_sections(figs: dict, cases: Mapping, pair, captured_slip=None) -> str:
+    """Base, joint-angle, ground-reaction and torque sections; ``captured_slip`` {foot: m}: the
+    captured motion's own stance slip, beside the simulated ones."""
     parts = []
     keys, names = _case_columns(cases, "coordinate_rmse")
     head = [""] + [f"case {k}" for k in keys]
@@ -43,7 +45,7 @@ def tracking_sections(figs: dict, cases: Mapping, pair) -> str:
         parts.append(pair(figs, "angles", table(head, rows, caption="Joint-angle RMSE vs the reference")
                           + table(head, mean, caption="Simulated motion vs the captured markers")
                           + (f"<details><summary>per marker</summary>{per}</details>" if mk else "")))
-    parts.append(_grf_section(figs, cases, pair))
+    parts.append(_grf_section(figs, cases, pair, captured_slip))
     keys, names = _case_columns(cases, "joint_torque_rmse_Nm")
     if keys:
         rows = [[label(n)] + [qty(cases[k]["joint_torque_rmse_Nm"].get(n), "N·m") for k in keys] for n in names]
@@ -53,7 +55,7 @@ def tracking_sections(figs: dict, cases: Mapping, pair) -> str:
     return "".join(parts)
 
 
-def _grf_section(figs: dict, cases: Mapping, pair) -> str:
+def _grf_section(figs: dict, cases: Mapping, pair, captured_slip=None) -> str:
     keys = [k for k in sorted(cases, key=case_sort_key) if isinstance(cases[k].get("grf_percent_bw"), Mapping)]
     if not keys:
         return ""
@@ -74,9 +76,24 @@ def _grf_section(figs: dict, cases: Mapping, pair) -> str:
         tables.append(table(head, rows, caption=caption))
     peaks = [[f"Peak vertical force, {label(f).lower()}"]
              + [qty(get(cases[k], "peak_vertical_force_N", f), "N") for k in keys] for f in _FEET]
-    tables.append(table(head, peaks, note="Centre of pressure: RMS distance where both the simulated "
-                                          "and the reference vertical force exceed 10 % of body weight."))
+    for field, word in (("peak_vertical_force_ratio", "Peak vertical force ÷ measured"),
+                        ("start_peak_vertical_force_ratio", "First 50 ms: peak ÷ measured")):
+        peaks += [[f"{word}, {label(f).lower()}"] + [_ratio(get(cases[k], field, f)) for k in keys] for f in _FEET]
+    peaks += [[f"Stance slip (largest), {label(f).lower()}"]
+              + [qty(get(cases[k], "stance_slip_m", f), "mm", 2, 1000) for k in keys] for f in _FEET]
+    slip = ("Stance slip: the sliding path of the foot's material point under the centre of pressure "
+            "per stance loaded above 10 % of body weight")
+    if isinstance(captured_slip, Mapping):
+        slip += (" (the captured motion itself on these soles: "
+                 + ", ".join(f"{label(f).lower()} {qty(captured_slip.get(f), 'mm', 2, 1000)}" for f in _FEET) + ")")
+    tables.append(table(head, peaks, caption="Peaks, the start's peak, stance slip", note="Centre of pressure: RMS distance where both the simulated "
+                                          "and the reference vertical force exceed 10 % of body weight. "
+                                          + slip + "."))
     return "<h2>Ground reactions</h2>" + pair(figs, "grf", "".join(tables))
+
+
+def _ratio(v) -> str:
+    return "—" if v is None else f"{number(v, 3)} ×"
 
 
 def inverse_sections(figs: dict, summary: Mapping, pair) -> str:
