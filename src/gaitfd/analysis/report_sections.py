@@ -78,7 +78,7 @@ def _grf_section(figs: dict, cases: Mapping, pair, captured_slip=None) -> str:
              + [qty(get(cases[k], "peak_vertical_force_N", f), "N") for k in keys] for f in _FEET]
     for field, word in (("peak_vertical_force_ratio", "Peak vertical force ÷ measured"),
                         ("start_peak_vertical_force_ratio", "First 50 ms: peak ÷ measured")):
-        peaks += [[f"{word}, {label(f).lower()}"] + [_ratio(get(cases[k], field, f)) for k in keys] for f in _FEET]
+        peaks += [[f"{word}, {label(f).lower()}"] + [qty(get(cases[k], field, f), "×") for k in keys] for f in _FEET]
     peaks += [[f"Stance slip (largest), {label(f).lower()}"]
               + [qty(get(cases[k], "stance_slip_m", f), "mm", 2, 1000) for k in keys] for f in _FEET]
     slip = ("Stance slip: the sliding path of the foot's material point under the centre of pressure "
@@ -86,14 +86,10 @@ def _grf_section(figs: dict, cases: Mapping, pair, captured_slip=None) -> str:
     if isinstance(captured_slip, Mapping):
         slip += (" (the captured motion itself on these soles: "
                  + ", ".join(f"{label(f).lower()} {qty(captured_slip.get(f), 'mm', 2, 1000)}" for f in _FEET) + ")")
-    tables.append(table(head, peaks, caption="Peaks, the start's peak, stance slip", note="Centre of pressure: RMS distance where both the simulated "
-                                          "and the reference vertical force exceed 10 % of body weight. "
-                                          + slip + "."))
+    tables.append(table(head, peaks, caption="Peaks, the start's peak, stance slip",
+                        note="Centre of pressure: RMS distance where both the simulated and the reference "
+                             "vertical force exceed 10 % of body weight. " + slip + "."))
     return "<h2>Ground reactions</h2>" + pair(figs, "grf", "".join(tables))
-
-
-def _ratio(v) -> str:
-    return "—" if v is None else f"{number(v, 3)} ×"
 
 
 def inverse_sections(figs: dict, summary: Mapping, pair) -> str:
