@@ -111,10 +111,14 @@ def _window(trial: Trial, forces: PreparedForces, markers: MarkerData, marker_sp
         auto = True
     else:
         auto = False
+    # an end written to the ms that lies within a frame past the data (1.78 for 1.7795) is that end
+    frame = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    start = t_lo if t_lo - frame <= start < t_lo else start
+    end = t_hi if t_hi < end <= t_hi + frame else end
     if not (t_lo - 1e-9 <= start < end <= t_hi + 1e-9):
         src = trial.forces.source.name if trial.forces.source is not None else "the force file"
-        raise UserError(f"{spec.path}: window", f"{start:.3f}–{end:.3f} s is not inside the span "
-                        f"{t_lo:.3f}–{t_hi:.3f} s where markers and forces exist (forces: {src}, "
+        raise UserError(f"{spec.path}: window", f"{start:.4g}–{end:.4g} s is not inside the span "
+                        f"{t_lo:.4f}–{t_hi:.4f} s where markers and forces exist (forces: {src}, "
                         f"valid {forces.valid_start_s:.3f}–{forces.valid_end_s:.3f} s)",
                         "set [window] start_s < end_s inside that span")
     return (float(start), float(end)), choice, auto

@@ -110,6 +110,18 @@ def test_negative_window_and_outside_the_data(trial_copy):
     assert e.where.endswith(": window.start_s") and "outside the markers' time range 0–2.5 s" in e.what
 
 
+def test_a_window_end_within_a_frame_of_the_data_is_the_data_end(trial_copy):
+    """An end written to the ms (2.51 s) up to one frame (1/60 s) past the record's end (2.5 s) is
+    that end; two frames past it is an error naming the key."""
+    from gaitfd.subject import prepare_subject
+
+    edit(trial_copy, r'^start_s = "auto"', "start_s = 0.6")
+    subject = prepare_subject(load_trial(load_trial_spec(edit(trial_copy, r'^end_s = "auto"', "end_s = 2.51"))))
+    assert subject.window == (0.6, 2.5)
+    e = error_of(edit(trial_copy, r"^end_s = 2.51", "end_s = 2.534"))
+    assert e.where.endswith(": window.end_s") and "outside the markers' time range 0–2.5 s" in e.what
+
+
 @pytest.mark.parametrize("value,what", [('"fast"', "must be \"auto\" or a number, got 'fast'"),
                                         ("-1.1", "must be ≥ 0, got -1.1"),
                                         ("true", "must be \"auto\" or a number, got True")])
