@@ -321,7 +321,7 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     inputs["ground_y_m"] = forces.ground_y_m
     h = inputs["heading"]
     info.insert(0, "walking direction: " + "; ".join(
-        f"{k} {v['heading_deg']:.0f}° from the file's +x ({v['from']})" for k, v in h.items()))
+        f"{k} {round(v['heading_deg']) + 0:.0f}° from the file's +x ({v['from']})" for k, v in h.items()))
     info.append(f"window {window[0]:.3f}–{window[1]:.3f} s: {inputs['window']['reason']}")
     for n in notes:
         warnings.warn(n)
