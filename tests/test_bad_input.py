@@ -226,7 +226,8 @@ CASES = [
          T(lambda t: (mot_rows(f(MOT)(t), lambda s: s <= 1.2), window(t, 0.7, 1.8))), "window"),
     Case("window_before_forces",
          T(lambda t: (mot_rows(f(MOT)(t), lambda s: s >= 1.0), window(t, 0.3, 0.9))), "window"),
-    Case("forces_too_short_for_auto_window", T(lambda t: mot_rows(f(MOT)(t), lambda s: s <= 0.9)), "window"),
+    # forces to 0.9 s hold a 0.9 s measured stretch (the window's last fallback); to 0.25 s, none
+    Case("forces_too_short_for_auto_window", T(lambda t: mot_rows(f(MOT)(t), lambda s: s <= 0.25)), "window"),
     # ---- the ExternalLoads XML
     Case("xml_malformed", T(lambda t: cut(f(XML)(t), 0.5)), XML),
     Case("xml_names_absent_column",

@@ -146,9 +146,14 @@ def test_window_falls_back_to_the_longest_measured_stretch_with_a_warning():
     w = choose_window(t, down, loaded, np.ones(t.size, bool), {"r": (0.534,), "l": (0.05,)}, 0.0, 1.69)
     assert (w.start_s, w.end_s) == pytest.approx((0.534, 1.019), abs=0.006)
     assert "no complete gait cycle" in w.warning
-    with pytest.raises(UserError, match="no stretch"):
-        choose_window(t, down, {"r": loaded["r"], "l": np.zeros(t.size, bool)}, np.ones(t.size, bool),
-                      {"r": (0.534,)}, 0.0, 1.69)
+    # one plate (the left foot never measured): the right single stance between the left's
+    # contacts (left down 0.05–0.65 and from 1.019), with a warning
+    one = {"r": loaded["r"], "l": np.zeros(t.size, bool)}
+    w = choose_window(t, down, one, np.ones(t.size, bool), {"r": (0.534,)}, 0.0, 1.69)
+    assert (w.start_s, w.end_s) == pytest.approx((0.655, 1.015), abs=1e-9)
+    assert "not from heel strike to heel strike" in w.warning and w.longest is None
+    with pytest.raises(UserError, match="no stretch.*no measured stance lasts 0.3 s"):
+        choose_window(t, down, one, np.ones(t.size, bool), {"r": (0.534,)}, 0.0, 0.9)
 
 
 def test_foot_down_needs_low_and_slow():
@@ -180,8 +185,14 @@ def test_mass_check_warns_and_takes_the_plates_mass(synthetic):
     weight = np.mean(pf.column("r", "fy")[sel] + pf.column("l", "fy")[sel]) / 9.81
     notes = []
     spec = SimpleNamespace(mass_kg=weight * 1.02, path=Path("t.toml"))
-    out = _mass_check(spec, pf, (0.9, 2.2), notes)
+    out = _mass_check(spec, pf, (0.9, 2.2), notes, whole_steps=(0.9, 2.2))
     assert out["plates_kg"] == pytest.approx(weight, abs=0.01) and out["model_kg"] == spec.mass_kg and not notes
     spec = SimpleNamespace(mass_kg=weight / 1.13, path=Path("t.toml"))
-    out = _mass_check(spec, pf, (0.9, 2.2), notes)
+    # a window inside the whole steps (say, given in the trial file) is weighed over the steps
+    out = _mass_check(spec, pf, (1.3, 1.7), notes, whole_steps=(0.9, 2.2))
     assert out["model_kg"] == pytest.approx(weight, abs=0.01) and "+13 %" in notes[0]
+    assert out["span_s"] == [0.9, 2.2]
+    # no whole step measured (one plate): the window's mean is reported, the stated mass kept
+    out = _mass_check(spec, pf, (0.9, 2.2), notes[:0])
+    assert out["model_kg"] == spec.mass_kg and "mass_kg kept" in out["note"]
+    assert out["plates_kg"] == pytest.approx(weight, abs=0.01)

@@ -11,7 +11,9 @@ The window is the first complete gait cycle of either foot (heel strike → the 
 strike, with a toe-off between) that is measured throughout; heel strikes are the plates' where a
 plate saw them, else the kinematic ones. Without such a cycle it is the longest measured stretch
 from one heel strike to a later one that holds at least one step (heel strikes of both feet), with
-a warning.
+a warning; without that (one plate, say), the longest stretch of at least ``MIN_STRETCH_S`` in
+which every foot that is down at all (no edge allowance) is measured: a single stance on a plate,
+with a warning.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from gaitfd.io.trc import true_runs
 
 FEET = ("r", "l")
 SIDE = {"r": "right", "l": "left"}
+MIN_STRETCH_S = 0.3  # s: the shortest single-stance window the last fallback accepts
 
 
 @dataclass(frozen=True)
@@ -126,10 +129,21 @@ def choose_window(time: np.ndarray, down: dict[str, np.ndarray], loaded: dict[st
                                     "strike) in which every foot on the ground has measured force", "", info,
                             best)
     if best is None:
-        raise UserError(where, "no stretch of the trial from one heel strike to another holds a step "
-                               "with every foot on the ground measured by the force plates "
-                               f"(heel strikes: right {info['r']}, left {info['l']})",
-                        "set [window] start_s and end_s in the trial file, or use a trial with more plates")
+        strict = ~known | (time < t_lo) | (time > t_hi)
+        for f in FEET:
+            strict |= down[f] & ~loaded[f]
+        runs = [(float(time[a]), float(time[b - 1])) for a, b in true_runs(~strict)]
+        a, b = max(runs, key=lambda r: r[1] - r[0], default=(0.0, 0.0))
+        if b - a < MIN_STRETCH_S:
+            raise UserError(where, "no stretch of the trial from one heel strike to another holds a step "
+                                   "with every foot on the ground measured by the force plates, and no "
+                                   f"measured stance lasts {MIN_STRETCH_S:g} s "
+                                   f"(heel strikes: right {info['r']}, left {info['l']})",
+                            "set [window] start_s and end_s in the trial file, or use a trial with more plates")
+        warn = (f"no stretch from one heel strike to another holds a step with every foot on the ground "
+                f"measured; using the longest fully measured stretch, {a:.3f}–{b:.3f} s (not from heel strike to heel strike)")
+        return WindowChoice(a, b, "the longest stretch in which every foot on the ground has measured force "
+                                  "(no stretch between two heel strikes that holds a step is fully measured)", warn, info, None)
     a, b = best
     warn = (f"no complete gait cycle has every foot on the ground measured; using the longest fully "
             f"measured stretch, {a:.3f}–{b:.3f} s (at least one step)")
