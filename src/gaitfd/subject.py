@@ -347,8 +347,8 @@ def _mass_check(spec, forces: PreparedForces, window, notes: list[str], toleranc
     elif np.isfinite(diff) and abs(diff) > tolerance:
         out["model_kg"] = round(plate_kg, 2)
         notes.append(f"{spec.path.name}: mass_kg = {spec.mass_kg:g} kg but the plates weigh the subject at "
-                     f"{plate_kg:.1f} kg over {span[0]:.3f}–{span[1]:.3f} s ({100 * diff:+.0f} %): the model takes the plates' "
-                     "mass (check the stated mass)")
+                     f"{plate_kg:.1f} kg over {span[0]:.3f}–{span[1]:.3f} s ({100 * diff:+.0f} %): the model "
+                     "takes the plates' mass (check the stated mass)")
     return out
 
 

@@ -141,9 +141,11 @@ def choose_window(time: np.ndarray, down: dict[str, np.ndarray], loaded: dict[st
                                    f"(heel strikes: right {info['r']}, left {info['l']})",
                             "set [window] start_s and end_s in the trial file, or use a trial with more plates")
         warn = (f"no stretch from one heel strike to another holds a step with every foot on the ground "
-                f"measured; using the longest fully measured stretch, {a:.3f}–{b:.3f} s (not from heel strike to heel strike)")
+                f"measured; using the longest fully measured stretch, {a:.3f}–{b:.3f} s "
+                "(not from heel strike to heel strike)")
         return WindowChoice(a, b, "the longest stretch in which every foot on the ground has measured force "
-                                  "(no stretch between two heel strikes that holds a step is fully measured)", warn, info, None)
+                                  "(no stretch between two heel strikes that holds a step is fully measured)",
+                            warn, info, None)
     a, b = best
     warn = (f"no complete gait cycle has every foot on the ground measured; using the longest fully "
             f"measured stretch, {a:.3f}–{b:.3f} s (at least one step)")
