@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench corpus windows clean
+.PHONY: demo test bench corpus handover windows clean
 
 $(BIN)/python:
 	@command -v $(PY) >/dev/null 2>&1 || { echo "python3.11 not found; set PY=/path/to/python3.11"; exit 2; }
@@ -29,6 +29,9 @@ bench: $(STAMP)
 
 corpus: $(STAMP)
 	$(BIN)/python benchmarks/corpus.py
+
+handover: $(STAMP)
+	$(BIN)/python benchmarks/handover.py
 
 windows: $(STAMP)
 	$(BIN)/python benchmarks/windows.py --corpus-run

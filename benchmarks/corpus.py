@@ -99,6 +99,21 @@ def _table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def run_trial(name: str, trial: Path | None, out_root: Path, args) -> dict:
+    """`gaitfd run` of one trial file (None: the shipped trial) into OUT/<name>, its log beside it;
+    returns its table row. ``args``: cases, seed, friction (or None)."""
+    out = out_root / name.split(" ")[0]
+    cmd = [str(Path(sys.executable).parent / "gaitfd"), "run", *([str(trial)] if trial else []),
+           "--out", str(out), "--force", "--cases", args.cases, "--quiet", "--seed", str(args.seed),
+           *(["--friction", args.friction] if args.friction else [])]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    (out_root / f"{out.name}.log").write_text(proc.stdout + proc.stderr)
+    print(f"{name}: exit {proc.returncode} in {wall:.0f} s", file=sys.stderr)
+    return _row(name, out, proc.returncode, wall)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(REPO / "out" / "corpus"))
@@ -110,7 +125,6 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out_root = Path(args.out)
     out_root.mkdir(parents=True, exist_ok=True)
-    gaitfd = Path(sys.executable).parent / "gaitfd"
     rows = []
     for name, trial in _trials():
         if args.only and name.split(" ")[0] not in args.only:
@@ -118,16 +132,7 @@ def main(argv=None) -> int:
         if trial is not None and not _data_present(trial):
             rows.append({"trial": name, "exit": "data absent", "wall_s": 0.0})
             continue
-        out = out_root / name.split(" ")[0]
-        cmd = [str(gaitfd), "run", *([str(trial)] if trial else []), "--out", str(out), "--force",
-               "--cases", args.cases, "--quiet", "--seed", str(args.seed),
-               *(["--friction", args.friction] if args.friction else [])]
-        t0 = time.perf_counter()
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        wall = time.perf_counter() - t0
-        (out_root / f"{out.name}.log").write_text(proc.stdout + proc.stderr)
-        rows.append(_row(name, out, proc.returncode, wall))
-        print(f"{name}: exit {proc.returncode} in {wall:.0f} s", file=sys.stderr)
+        rows.append(run_trial(name, trial, out_root, args))
     table = _table(rows)
     (out_root / "corpus.md").write_text(table + "\n")
     (out_root / "corpus.json").write_text(json.dumps(rows, indent=1, default=str))

@@ -1,0 +1,113 @@
+"""`make handover`: the corpus trials as a user might hand them over, through `gaitfd run`.
+
+    python benchmarks/handover.py [--out out/handover] [--seed N]
+
+Variants of the development corpus (../shared/data), written into OUT/trials:
+- each corpus trial with its window given in the trial file, starting in single support instead
+  of at a heel strike (the windows below were read off each trial's heel strikes and plates);
+- the qualisys C3D turned 180° about the vertical and shifted (markers and plate corners): it must
+  give the corpus run's numbers;
+- the qualisys C3D with its first plate emptied (one plate): the window's last fallback, a single
+  stance, with the stated mass kept.
+Prints the table (Markdown, the `make corpus` layout) and writes OUT/handover.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from corpus import HERE, REPO, _data_present, _table, run_trial
+
+WINDOWS_S = {"btk_plugingait_3plates_74kg": (0.75, 2.19), "kineticstoolkit_cgm21_4plates": (0.40, 1.78),
+             "qualisys_fullbody_2plates": (0.25, 1.005)}
+QUALISYS = "qualisys_fullbody_2plates"
+
+
+def _trial_text(corpus_toml: Path, marker_file: Path | None = None, window=None) -> str:
+    """The corpus trial file with absolute data paths, another marker file, a [window]."""
+    doc = tomllib.loads(corpus_toml.read_text())
+    lines = [f'name = "{doc["name"]}"', f'mass_kg = {doc["mass_kg"]}']
+    if "height_m" in doc:
+        lines.append(f'height_m = {doc["height_m"]}')
+    m = doc["markers"]
+    lines += ["[markers]", f'file = "{marker_file or (corpus_toml.parent / m["file"]).resolve()}"']
+    if "static" in m:
+        lines.append(f'static = "{(corpus_toml.parent / m["static"]).resolve()}"')
+    lines.append(f'map = "{m["map"]}"')
+    if window:
+        lines += ["[window]", f"start_s = {window[0]}", f"end_s = {window[1]}"]
+    return "\n".join(lines) + "\n"
+
+
+def _turned_c3d(src: Path, dst: Path, deg: float, shift_mm=(1234.0, -567.0, 0.0)) -> None:
+    """The C3D turned by ``deg`` about z and shifted: points and force-plate corners (mm)."""
+    import ezc3d
+
+    c = ezc3d.c3d(str(src))
+    a = np.radians(deg)
+    R = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    shift = np.asarray(shift_mm)[:, None, None]
+    pts = c["data"]["points"]
+    pts[:3] = np.einsum("ij,jkl->ikl", R, pts[:3]) + shift
+    c["data"]["points"] = pts
+    corners = np.asarray(c["parameters"]["FORCE_PLATFORM"]["CORNERS"]["value"])
+    c["parameters"]["FORCE_PLATFORM"]["CORNERS"]["value"] = np.einsum("ij,jkl->ikl", R, corners) + shift
+    c.write(str(dst))
+
+
+def _one_plate_c3d(src: Path, dst: Path, emptied: int = 0) -> None:
+    """The C3D with force plate ``emptied``'s analog channels set to zero."""
+    import ezc3d
+
+    c = ezc3d.c3d(str(src))
+    channels = np.asarray(c["parameters"]["FORCE_PLATFORM"]["CHANNEL"]["value"])[:, emptied] - 1
+    analogs = c["data"]["analogs"]
+    analogs[0, channels, :] = 0.0
+    c["data"]["analogs"] = analogs
+    c.write(str(dst))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(REPO / "out" / "handover"))
+    ap.add_argument("--seed", type=int, default=0, help="passed to `gaitfd run`")
+    args = ap.parse_args(argv)
+    args.cases, args.friction = "1,2,3", None
+    out_root = Path(args.out)
+    trials_dir = out_root / "trials"
+    trials_dir.mkdir(parents=True, exist_ok=True)
+    variants = []
+    for stem, window in WINDOWS_S.items():
+        src = HERE / "corpus" / f"{stem}.toml"
+        if _data_present(src):
+            variants.append((f"{stem} from {window[0]} s", src, dict(window=window)))
+    qual = HERE / "corpus" / f"{QUALISYS}.toml"
+    if _data_present(qual):
+        c3d = (qual.parent / tomllib.loads(qual.read_text())["markers"]["file"]).resolve()
+        _turned_c3d(c3d, trials_dir / "qualisys_turned180.c3d", 180.0)
+        _one_plate_c3d(c3d, trials_dir / "qualisys_one_plate.c3d")
+        variants += [(f"{QUALISYS} turned 180°", qual, dict(marker_file=trials_dir / "qualisys_turned180.c3d")),
+                     (f"{QUALISYS} one plate", qual, dict(marker_file=trials_dir / "qualisys_one_plate.c3d"))]
+    if not variants:
+        print("no corpus data (../shared/data beside the repo): nothing to run", file=sys.stderr)
+        return 0
+    rows = []
+    for name, src, kw in variants:
+        key = name.replace(" ", "_").replace("°", "")
+        trial = trials_dir / f"{key}.toml"
+        trial.write_text(_trial_text(src, **kw))
+        rows.append(run_trial(key, trial, out_root, args))
+        rows[-1]["trial"] = name
+    table = _table(rows)
+    (out_root / "handover.md").write_text(table + "\n")
+    print(table)
+    return 0 if all(r["exit"] == 0 for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
