@@ -21,8 +21,9 @@ from .model.markers import (
     static_landmarks,
 )
 from .model.scaling import build_subject_model, foot_landmark_locals
-from .model.segments import GRAVITY as G, Model
+from .model.segments import Model
 from .prep.heading import find_heading, rotate_forces, rotate_markers
+from .prep.mass import mass_check
 from .prep.plates import assign_plates
 from .prep.prepare import PreparedForces, prepare_forces
 from .prep.signal import SplineTrajectory, lowpass
@@ -317,8 +318,8 @@ def check_inputs(trial: Trial) -> CheckedInputs:
         inputs["window"]["longest_measured_s"] = list(choice.longest) if choice.longest else None
         if choice.warning and auto:
             notes.append(choice.warning)
-    inputs["mass_check"] = _mass_check(spec, forces, window, notes,
-                                       whole_steps=choice.longest if choice is not None else None)
+    inputs["mass_check"] = mass_check(spec, forces, window, notes,
+                                      whole_steps=choice.longest if choice is not None else None)
     inputs["ground_y_m"] = forces.ground_y_m
     h = inputs["heading"]
     info.insert(0, "walking direction: " + "; ".join(
@@ -327,29 +328,6 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     for n in notes:
         warnings.warn(n)
     return CheckedInputs(mmap, markers, static, slm, mlm, forces, window, inputs, tuple(notes), tuple(info))
-
-
-def _mass_check(spec, forces: PreparedForces, window, notes: list[str], tolerance: float = 0.05,
-                whole_steps=None) -> dict:
-    """Mean total vertical plate force against the stated body weight, over ``whole_steps`` (s, s):
-    the longest fully measured stretch between two heel strikes, over which the body's vertical
-    momentum comes back, so the mean force is the weight. Without one (a single stance on one
-    plate) the window's mean is reported and the stated mass kept."""
-    span = window if whole_steps is None else whole_steps
-    sel = (forces.time >= span[0]) & (forces.time <= span[1])
-    fy = sum(forces.column(f, "fy")[sel] for f in forces.feet)
-    plate_kg = float(np.nanmean(fy) / G) if np.isfinite(fy).any() else float("nan")
-    diff = plate_kg / spec.mass_kg - 1.0
-    out = {"stated_kg": spec.mass_kg, "plates_kg": round(plate_kg, 2), "difference_percent": round(100 * diff, 1),
-           "model_kg": spec.mass_kg, "span_s": [float(span[0]), float(span[1])]}
-    if whole_steps is None:
-        out["note"] = "no whole step is fully measured: the plates' mean is not the weight; mass_kg kept"
-    elif np.isfinite(diff) and abs(diff) > tolerance:
-        out["model_kg"] = round(plate_kg, 2)
-        notes.append(f"{spec.path.name}: mass_kg = {spec.mass_kg:g} kg but the plates weigh the subject at "
-                     f"{plate_kg:.1f} kg over {span[0]:.3f}–{span[1]:.3f} s ({100 * diff:+.0f} %): the model "
-                     "takes the plates' mass (check the stated mass)")
-    return out
 
 
 def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subject:

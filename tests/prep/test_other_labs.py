@@ -178,21 +178,21 @@ def test_mass_check_warns_and_takes_the_plates_mass(synthetic):
     from types import SimpleNamespace
 
     from gaitfd.prep import prepare_forces
-    from gaitfd.subject import _mass_check
+    from gaitfd.prep.mass import mass_check
 
     pf = prepare_forces(synthetic.forces, None, speed=0.0)
     sel = (pf.time >= 0.9) & (pf.time <= 2.2)
     weight = np.mean(pf.column("r", "fy")[sel] + pf.column("l", "fy")[sel]) / 9.81
     notes = []
     spec = SimpleNamespace(mass_kg=weight * 1.02, path=Path("t.toml"))
-    out = _mass_check(spec, pf, (0.9, 2.2), notes, whole_steps=(0.9, 2.2))
+    out = mass_check(spec, pf, (0.9, 2.2), notes, whole_steps=(0.9, 2.2))
     assert out["plates_kg"] == pytest.approx(weight, abs=0.01) and out["model_kg"] == spec.mass_kg and not notes
     spec = SimpleNamespace(mass_kg=weight / 1.13, path=Path("t.toml"))
     # a window inside the whole steps (say, given in the trial file) is weighed over the steps
-    out = _mass_check(spec, pf, (1.3, 1.7), notes, whole_steps=(0.9, 2.2))
+    out = mass_check(spec, pf, (1.3, 1.7), notes, whole_steps=(0.9, 2.2))
     assert out["model_kg"] == pytest.approx(weight, abs=0.01) and "+13 %" in notes[0]
     assert out["span_s"] == [0.9, 2.2]
     # no whole step measured (one plate): the window's mean is reported, the stated mass kept
-    out = _mass_check(spec, pf, (0.9, 2.2), notes[:0])
+    out = mass_check(spec, pf, (0.9, 2.2), notes[:0])
     assert out["model_kg"] == spec.mass_kg and "mass_kg kept" in out["note"]
     assert out["plates_kg"] == pytest.approx(weight, abs=0.01)
