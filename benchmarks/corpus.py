@@ -99,10 +99,10 @@ def _table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def run_trial(name: str, trial: Path | None, out_root: Path, args) -> dict:
-    """`gaitfd run` of one trial file (None: the shipped trial) into OUT/<name>, its log beside it;
-    returns its table row. ``args``: cases, seed, friction (or None)."""
-    out = out_root / name.split(" ")[0]
+def run_trial(name: str, trial: Path | None, out_root: Path, args, key: str | None = None) -> dict:
+    """`gaitfd run` of one trial file (None: the shipped trial) into OUT/<key> (default: the name's
+    first word), its log beside it; returns its table row. ``args``: cases, seed, friction (or None)."""
+    out = out_root / (key or name.split(" ")[0])
     cmd = [str(Path(sys.executable).parent / "gaitfd"), "run", *([str(trial)] if trial else []),
            "--out", str(out), "--force", "--cases", args.cases, "--quiet", "--seed", str(args.seed),
            *(["--friction", args.friction] if args.friction else [])]

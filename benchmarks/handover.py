@@ -101,8 +101,7 @@ def main(argv=None) -> int:
         key = name.replace(" ", "_").replace("°", "")
         trial = trials_dir / f"{key}.toml"
         trial.write_text(_trial_text(src, **kw))
-        rows.append(run_trial(key, trial, out_root, args))
-        rows[-1]["trial"] = name
+        rows.append(run_trial(name, trial, out_root, args, key=key))
     table = _table(rows)
     (out_root / "handover.md").write_text(table + "\n")
     print(table)

@@ -113,7 +113,7 @@ def _window(trial: Trial, forces: PreparedForces, markers: MarkerData, marker_sp
     else:
         auto = False
     # an end written to the ms that lies within a frame past the data (1.78 for 1.7795) is that end
-    frame = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    frame = 1.0 / markers.rate_hz
     start = t_lo if t_lo - frame <= start < t_lo else start
     end = t_hi if t_hi < end <= t_hi + frame else end
     if not (t_lo - 1e-9 <= start < end <= t_hi + 1e-9):
@@ -323,7 +323,7 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     inputs["ground_y_m"] = forces.ground_y_m
     h = inputs["heading"]
     info.insert(0, "walking direction: " + "; ".join(
-        f"{k} {round(v['heading_deg']) + 0:.0f}° from the file's +x ({v['from']})" for k, v in h.items()))
+        f"{k} {round(v['heading_deg'])}° from the file's +x ({v['from']})" for k, v in h.items()))
     info.append(f"window {window[0]:.3f}–{window[1]:.3f} s: {inputs['window']['reason']}")
     for n in notes:
         warnings.warn(n)

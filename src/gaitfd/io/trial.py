@@ -313,8 +313,8 @@ def load_trial(spec: TrialSpec) -> Trial:
         raise UserError(forces.source or spec.forces_file,
                         f"forces cover t = {f0:g}–{f1:g} s but the markers t = {t0:g}–{t1:g} s: no overlap",
                         "both must use the same clock")
+    frame = 1.0 / markers.rate_hz   # within a frame of the ends: the subject clamps it
     for key, value in (("window.start_s", spec.window_start_s), ("window.end_s", spec.window_end_s)):
-        frame = 1.0 / markers.rate_hz   # within a frame of the ends: the subject clamps it
         if value is not None and not (t0 - frame <= value <= t1 + frame):
             raise c.err(key, f"{value:g} s is outside the markers' time range {t0:g}–{t1:g} s")
     if spec.lowpass_hz >= markers.rate_hz / 2:
