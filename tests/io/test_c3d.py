@@ -73,11 +73,10 @@ def marker_truth():
     return np.stack([rhee, lhee], axis=1)
 
 
-@pytest.fixture
-def c3d_file(tmp_path):
+def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles")):
     c = ezc3d.c3d()
     c["parameters"]["POINT"]["RATE"]["value"] = np.array([RATE])
-    c["parameters"]["POINT"]["LABELS"]["value"] = ["RHEE", "LHEE", "LAnkleAngles"]
+    c["parameters"]["POINT"]["LABELS"]["value"] = list(labels)
     pts = np.zeros((4, 3, N_FRAMES))
     pts[3] = 1.0
     pts[:3, :2, :] = marker_truth().transpose(2, 1, 0)
@@ -85,7 +84,7 @@ def c3d_file(tmp_path):
     pts[:3, 2, :] = 7.0  # a model output, not a marker
     c["data"]["points"] = pts
     c.add_parameter("POINT", "UNITS", ["mm"])
-    c.add_parameter("POINT", "ANGLES", ["LAnkleAngles"])
+    c.add_parameter("POINT", "ANGLES", [labels[2]])
     c["parameters"]["ANALOG"]["RATE"]["value"] = np.array([RATE * RATIO])
     c["parameters"]["ANALOG"]["LABELS"]["value"] = [f"{q}{k + 1}" for k in range(3)
                                                     for q in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")]
@@ -98,9 +97,13 @@ def c3d_file(tmp_path):
     c.add_parameter("FORCE_PLATFORM", "ORIGIN", np.tile(ORIGIN[:, None], (1, 3)))
     int_param(c, "FORCE_PLATFORM", "CHANNEL", np.arange(1, 19).reshape(3, 6).T)
     c.add_parameter("FORCE_PLATFORM", "CAL_MATRIX", np.zeros((6, 6, 3)))
-    path = tmp_path / "walk.c3d"
     c.write(str(path))
     return path
+
+
+@pytest.fixture
+def c3d_file(tmp_path):
+    return write_c3d(tmp_path / "walk.c3d")
 
 
 def to_opensim_si(v, scale):
@@ -121,6 +124,21 @@ def test_markers_round_trip(c3d_file):
     # the right heel is on the subject's right: +z in OpenSim's frame; y is up
     assert np.all(markers.marker("RHEE")[:, 2] == pytest.approx(0.15, abs=1e-6))
     assert markers.marker("RHEE")[0, 1] == pytest.approx(0.050, abs=1e-6)
+
+
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+def test_subject_prefix_is_dropped(tmp_path):
+    """Vicon Nexus labels carry the subject's name (``Bob:RHEE``); an unlabelled ``*7`` keeps its name."""
+    path = write_c3d(tmp_path / "nexus.c3d", ("Bob:RHEE", "*7", "Bob:LAnkleAngles"))
+    markers, _ = read_c3d(path, plate_feet={"r": [0, 2], "l": 1})
+    assert markers.names == ("RHEE", "*7")
+    assert markers.marker("RHEE")[0, 1] == pytest.approx(0.050, abs=1e-6)
+    two = write_c3d(tmp_path / "two.c3d", ("Bob:RHEE", "Ann:LHEE", "Bob:LAnkleAngles"))
+    with pytest.raises(UserError, match=r"two\.c3d.*2 subject prefixes \(Ann:, Bob:\)"):
+        read_c3d(two, plate_feet={"r": [0, 2], "l": 1})
+    clash = write_c3d(tmp_path / "clash.c3d", ("Bob:RHEE", "RHEE", "Bob:LAnkleAngles"))
+    with pytest.raises(UserError, match="duplicate marker labels once the subject prefix is dropped: RHEE"):
+        read_c3d(clash, plate_feet={"r": [0, 2], "l": 1})
 
 
 @pytest.mark.filterwarnings("ignore:.*LHEE")

@@ -194,3 +194,12 @@ def test_last_number_cut_short(write_trc, smooth):
     with pytest.raises(UserError) as e:
         read_trc(path)
     assert e.value.what == "line 66: the last row is shorter than the others" and "truncated" in e.value.hint
+
+
+def test_subject_prefix_is_dropped(write_trc, smooth):
+    t, names, xyz = smooth
+    m = read_trc(write_trc("nexus.trc", t, ["Bob:" + n for n in names], xyz * 1000.0))
+    assert m.names == tuple(names)
+    np.testing.assert_allclose(m.xyz, xyz, atol=1e-9)
+    with pytest.raises(UserError, match="2 subject prefixes"):
+        read_trc(write_trc("two.trc", t, ["Bob:M1", "Ann:M2", "M3"], xyz * 1000.0))

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import FootWrench, ForceData, MarkerData
+from gaitfd.io.data import FootWrench, ForceData, MarkerData, marker_labels
 from gaitfd.io.trc import MAX_GAP_FRAMES, fill_marker_gaps, length_scale
 
 #: C3D lab vector -> gaitfd/OpenSim vector, per vertical axis: new = R @ old.
@@ -95,10 +95,7 @@ def _markers(c3d, path: Path, rot: np.ndarray, max_gap_frames: int) -> MarkerDat
     keep = [i for i, name in enumerate(labels) if name and name not in skip]
     if not keep:
         raise UserError(path, "no markers (POINT:LABELS is empty)")
-    names = [labels[i] for i in keep]
-    dup = sorted({n for n in names if names.count(n) > 1})
-    if dup:
-        raise UserError(path, f"duplicate marker labels: {', '.join(dup)}")
+    names = marker_labels([labels[i] for i in keep], path)
     units = _value(point, "UNITS")
     if units is None or not str(units).strip():
         raise UserError(path, "POINT:UNITS is missing", "the C3D file must state mm or m")

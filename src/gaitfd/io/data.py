@@ -8,6 +8,29 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitfd.errors import UserError
+
+
+def marker_labels(names, where) -> list[str]:
+    """Marker labels without a subject prefix (Vicon Nexus writes ``Subject:LASI``).
+
+    Labels with one common ``prefix:`` lose it; unprefixed labels (unlabelled ``*12`` markers) stay.
+    Several subjects' prefixes, or a stripped label that clashes with another, are an error naming
+    ``where``, as are duplicate labels.
+    """
+    names = [str(n).strip() for n in names]
+    prefixes = sorted({n.rsplit(":", 1)[0] for n in names if ":" in n})
+    if len(prefixes) > 1:
+        raise UserError(where, f"the marker labels carry {len(prefixes)} subject prefixes "
+                               f"({', '.join(p + ':' for p in prefixes[:4])}): gaitfd reads one subject",
+                        "export the trial with one subject's markers")
+    out = [n.rsplit(":", 1)[1] if ":" in n else n for n in names]
+    dup = sorted({n for n in out if n and out.count(n) > 1})
+    if dup:
+        raise UserError(where, f"duplicate marker labels{' once the subject prefix is dropped' if prefixes else ''}: "
+                               f"{', '.join(dup)}")
+    return out
+
 
 @dataclass(frozen=True)
 class MarkerData:

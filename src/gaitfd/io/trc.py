@@ -29,7 +29,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import MarkerData
+from gaitfd.io.data import MarkerData, marker_labels
 from gaitfd.io.sto import read_text_file, regular_time
 
 #: gaps up to this many frames are filled by a cubic spline; longer ones stay NaN.
@@ -108,9 +108,7 @@ def read_trc(path: str | os.PathLike, *, max_gap_frames: int = MAX_GAP_FRAMES) -
     names = [c for c in name_cells[2:] if c]
     if not names:
         raise UserError(path, "no markers: line 4 names none")
-    dup = sorted({n for n in names if names.count(n) > 1})
-    if dup:
-        raise UserError(path, f"duplicate marker names: {', '.join(dup)}")
+    names = marker_labels(names, path)
     if "NumMarkers" in header:
         try:
             n_declared = int(float(header["NumMarkers"]))
