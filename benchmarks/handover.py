@@ -5,8 +5,8 @@
 Variants of the development corpus (../shared/data), written into OUT/trials:
 - each corpus trial with its window given in the trial file, starting in single support instead
   of at a heel strike (the windows below were read off each trial's heel strikes and plates);
-- the qualisys C3D turned 180° about the vertical and shifted (markers and plate corners): it must
-  give the corpus run's numbers;
+- the qualisys C3D turned 180° about the vertical, shifted, and written in a y-up lab frame
+  (markers and plate corners): it must give the corpus run's numbers;
 - the qualisys C3D with its first plate emptied (one plate): the window's last fallback, a single
   stance, with the stated mass kept.
 Prints the table (Markdown, the `make corpus` layout) and writes OUT/handover.md.
@@ -45,13 +45,16 @@ def _trial_text(corpus_toml: Path, marker_file: Path | None = None, window=None)
 
 
 def _turned_c3d(src: Path, dst: Path, deg: float, shift_mm=(1234.0, -567.0, 0.0)) -> None:
-    """The C3D turned by ``deg`` about z and shifted: points and force-plate corners (mm)."""
+    """The C3D turned by ``deg`` about z and shifted, then written y up (the lab's (x, y, z) as
+    (x, z, -y)): points and force-plate corners (mm)."""
     import ezc3d
 
     c = ezc3d.c3d(str(src))
     a = np.radians(deg)
     R = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
-    shift = np.asarray(shift_mm)[:, None, None]
+    y_up = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+    shift = (y_up @ np.asarray(shift_mm))[:, None, None]
+    R = y_up @ R
     pts = c["data"]["points"]
     pts[:3] = np.einsum("ij,jkl->ikl", R, pts[:3]) + shift
     c["data"]["points"] = pts
@@ -91,14 +94,14 @@ def main(argv=None) -> int:
         c3d = (qual.parent / tomllib.loads(qual.read_text())["markers"]["file"]).resolve()
         _turned_c3d(c3d, trials_dir / "qualisys_turned180.c3d", 180.0)
         _one_plate_c3d(c3d, trials_dir / "qualisys_one_plate.c3d")
-        variants += [(f"{QUALISYS} turned 180°", qual, dict(marker_file=trials_dir / "qualisys_turned180.c3d")),
+        variants += [(f"{QUALISYS} turned 180°, y up", qual, dict(marker_file=trials_dir / "qualisys_turned180.c3d")),
                      (f"{QUALISYS} one plate", qual, dict(marker_file=trials_dir / "qualisys_one_plate.c3d"))]
     if not variants:
         print("no corpus data (../shared/data beside the repo): nothing to run", file=sys.stderr)
         return 0
     rows = []
     for name, src, kw in variants:
-        key = name.replace(" ", "_").replace("°", "")
+        key = name.replace(" ", "_").replace("°", "").replace(",", "")
         trial = trials_dir / f"{key}.toml"
         trial.write_text(_trial_text(src, **kw))
         rows.append(run_trial(name, trial, out_root, args, key=key))

@@ -218,6 +218,8 @@ def _orient(mmap, markers, static, forces):
     hm = find_heading(markers, right, left)
     markers, forces = rotate_markers(markers, hm.R), rotate_forces(forces, hm.R)
     info["motion"] = {"heading_deg": round(hm.angle_deg, 2) + 0.0, "from": hm.source}
+    if forces.vertical_axis:
+        info["motion"]["vertical_axis"] = forces.vertical_axis
     if static is not None:
         hs = find_heading(static, right, left, feet=feet)
         static = rotate_markers(static, hs.R)
@@ -323,7 +325,8 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     inputs["ground_y_m"] = forces.ground_y_m
     h = inputs["heading"]
     info.insert(0, "walking direction: " + "; ".join(
-        f"{k} {round(v['heading_deg'])}° from the file's +x ({v['from']})" for k, v in h.items()))
+        f"{k} {round(v['heading_deg'])}° from the file's +x ({v['from']}"
+        + (f"; lab {v['vertical_axis']} up" if "vertical_axis" in v else "") + ")" for k, v in h.items()))
     info.append(f"window {window[0]:.3f}–{window[1]:.3f} s: {inputs['window']['reason']}")
     for n in notes:
         warnings.warn(n)

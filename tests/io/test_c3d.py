@@ -73,13 +73,14 @@ def marker_truth():
     return np.stack([rhee, lhee], axis=1)
 
 
-def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles")):
+def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3)):
+    """The synthetic C3D, its lab turned by ``turn`` (points and plate corners)."""
     c = ezc3d.c3d()
     c["parameters"]["POINT"]["RATE"]["value"] = np.array([RATE])
     c["parameters"]["POINT"]["LABELS"]["value"] = list(labels)
     pts = np.zeros((4, 3, N_FRAMES))
     pts[3] = 1.0
-    pts[:3, :2, :] = marker_truth().transpose(2, 1, 0)
+    pts[:3, :2, :] = (marker_truth() @ turn.T).transpose(2, 1, 0)
     pts[:3, 1, 20:23] = np.nan  # a 3-frame gap in LHEE
     pts[:3, 2, :] = 7.0  # a model output, not a marker
     c["data"]["points"] = pts
@@ -92,7 +93,7 @@ def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles")):
     int_param(c, "FORCE_PLATFORM", "USED", [3])
     int_param(c, "FORCE_PLATFORM", "TYPE", [2, 2, 2])
     int_param(c, "FORCE_PLATFORM", "ZERO", [1, 0])
-    corners = np.stack([plate_corners(x0, rot is R_DOWN).T for x0, rot, _, _ in PLATES], axis=2)
+    corners = np.stack([turn @ plate_corners(x0, rot is R_DOWN).T for x0, rot, _, _ in PLATES], axis=2)
     c.add_parameter("FORCE_PLATFORM", "CORNERS", corners)  # (3, 4, n_plates)
     c.add_parameter("FORCE_PLATFORM", "ORIGIN", np.tile(ORIGIN[:, None], (1, 3)))
     int_param(c, "FORCE_PLATFORM", "CHANNEL", np.arange(1, 19).reshape(3, 6).T)
@@ -196,6 +197,24 @@ def test_wrong_vertical_axis_is_caught(c3d_file):
         read_c3d(c3d_file, vertical_axis="x")
 
 
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+def test_vertical_axis_from_the_plates(c3d_file, tmp_path):
+    """A y-up lab (the z-up file turned so that its z is y) reads as the z-up one with "auto"."""
+    y_up = write_c3d(tmp_path / "y_up.c3d", turn=AXIS_MAPS["z"])
+    feet = {"r": [0, 2], "l": 1}
+    m_z, f_z = read_c3d(c3d_file, plate_feet=feet)
+    m_y, f_y = read_c3d(y_up, plate_feet=feet)
+    assert (f_z.vertical_axis, f_y.vertical_axis) == ("z", "y")
+    np.testing.assert_allclose(m_y.xyz, m_z.xyz, atol=1e-6)
+    for foot in "rl":
+        np.testing.assert_allclose(f_y.feet[foot].force, f_z.feet[foot].force, atol=1e-3)
+        np.testing.assert_allclose(f_y.feet[foot].point, f_z.feet[foot].point, atol=1e-6)
+    assert f_y.feet["l"].force[:, 1].max() == pytest.approx(700.0, rel=1e-6)  # up, on the foot
+    tilted = write_c3d(tmp_path / "tilted.c3d", turn=np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]))
+    with pytest.raises(UserError, match="do not face one lab axis"):  # plates facing x
+        read_c3d(tilted)
+
+
 def test_not_a_c3d(tmp_path):
     path = tmp_path / "fake.c3d"
     path.write_text("this is not a c3d file\n" * 20)
@@ -213,8 +232,9 @@ def test_c3d_trial_takes_markers_and_forces_from_the_c3d(c3d_file):
                           '[forces]\nplates = {r = [0, 2], l = 1}\n[filter]\nlowpass_hz = 8\n')
     spec = load_trial_spec(trial_file)
     assert spec.forces_file is None and spec.plate_feet == {"r": (0, 2), "l": (1,)}
-    assert spec.vertical_axis == "z"
+    assert spec.vertical_axis == "auto"
     trial = load_trial(spec)
+    assert trial.forces.vertical_axis == "z"
     assert trial.markers.names == ("RHEE", "LHEE") and trial.static is None
     assert trial.forces.feet["l"].force[:, 1].max() == pytest.approx(700.0, rel=1e-6)
     trial_file.write_text('name = "synthetic"\nmass_kg = 71.4\n[markers]\nfile = "walk.c3d"\n'

@@ -1,10 +1,11 @@
 """C3D files (markers + force platforms) read with ezc3d, returned in OpenSim's frame and SI units.
 
 Frames. C3D labs are usually z up; gaitfd (like OpenSim) wants x forward, y up, z to the right.
-``vertical_axis="z"`` (default) maps every lab vector (x, y, z) to (x, z, -y): x stays the walking
-direction, the lab's z becomes y (up) and the lab's y becomes -z (a rotation, so right-handed
-frames stay right-handed; subjects walking along +x have their right side at +z). ``"y"`` keeps
-the lab frame as it is (the lab is already y up). The lab's x axis must be the walking direction.
+``vertical_axis="z"`` maps every lab vector (x, y, z) to (x, z, -y): the lab's z becomes y (up)
+and the lab's y becomes -z (a rotation, so right-handed frames stay right-handed; subjects walking
+along +x have their right side at +z). ``"y"`` keeps the lab frame as it is (the lab is already
+y up). ``"auto"`` (default) takes the axis the force plates' surfaces face (z without plates).
+The walking direction is found later (:mod:`gaitfd.prep.heading`).
 
 Force platforms (ezc3d ``extract_forceplat_data=True``, types 1–4) give force, centre of pressure
 (CoP) and free moment ``Tz`` per platform in the lab frame. Each foot gets the wrench *acting on
@@ -82,6 +83,26 @@ def _open(path: Path):
             raise UserError(path, f"cannot read the C3D file: {exc}") from None
         raise UserError(path, f"cannot read the force platforms: {first}",
                         "give the ground reactions as an OpenSim .mot file in [forces] file") from None
+
+
+def plates_vertical_axis(c3d, path: Path) -> str:
+    """The lab's up axis, "z" or "y": the one the force plates' surfaces face ("z" without plates)."""
+    fp = c3d["parameters"]["FORCE_PLATFORM"] if "FORCE_PLATFORM" in c3d["parameters"] else {}
+    corners = np.asarray(fp["CORNERS"]["value"], dtype=float) if "CORNERS" in fp else np.empty(0)
+    if corners.ndim != 3 or corners.shape[:2] != (3, 4) or not corners.shape[2]:
+        return "z"
+    axes = []
+    for k in range(corners.shape[2]):
+        c = corners[:, :, k].T
+        normal = np.abs(np.cross(c[0] - c[1], c[0] - c[3]))
+        if normal.max() > 0:
+            axes.append(int(np.argmax(normal)))
+    if not axes:
+        return "z"
+    if len(set(axes)) > 1 or axes[0] == 0:
+        raise UserError(path, "the force plates do not face one lab axis (y or z)",
+                        "give markers.vertical_axis = \"z\" or \"y\" in the trial file")
+    return "y" if axes[0] == 1 else "z"
 
 
 def _markers(c3d, path: Path, rot: np.ndarray, max_gap_frames: int) -> MarkerData:
@@ -190,7 +211,7 @@ def combine_wrenches(parts, unloaded_n: float) -> FootWrench:
 
 
 def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence[int]] | None = None,
-             vertical_axis: str = "z", require_forces: bool = True, unloaded_n: float = 10.0,
+             vertical_axis: str = "auto", require_forces: bool = True, unloaded_n: float = 10.0,
              max_gap_frames: int = MAX_GAP_FRAMES) -> tuple[MarkerData, ForceData]:
     """Read markers (m) and per-foot ground reactions (N, m, N·m) from a C3D file.
 
@@ -198,11 +219,13 @@ def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence
     a file without force platforms gives a ``ForceData`` with no feet.
     """
     path = Path(path)
-    if vertical_axis not in AXIS_MAPS:
+    if vertical_axis not in (*AXIS_MAPS, "auto"):
         raise UserError(f"{path} (vertical_axis)", f"unknown vertical axis {vertical_axis!r}",
-                        "expected \"z\" or \"y\"")
-    rot = AXIS_MAPS[vertical_axis]
+                        "expected \"auto\", \"z\" or \"y\"")
     c3d = _open(path)
+    if vertical_axis == "auto":
+        vertical_axis = plates_vertical_axis(c3d, path)
+    rot = AXIS_MAPS[vertical_axis]
     markers = _markers(c3d, path, rot, max_gap_frames)
 
     platforms = list(c3d["data"]["platform"]) if "platform" in c3d["data"] else []
@@ -211,7 +234,8 @@ def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence
         if require_forces:
             raise UserError(path, "no force platforms (FORCE_PLATFORM:USED = 0)",
                             "give the ground reactions as an OpenSim .mot file in [forces] file")
-        return markers, ForceData(time=markers.time.copy(), feet={}, rate_hz=markers.rate_hz, source=path)
+        return markers, ForceData(time=markers.time.copy(), feet={}, rate_hz=markers.rate_hz, source=path,
+                                  vertical_axis=vertical_axis)
     if not analog_rate > 0:
         raise UserError(path, "the analog rate is not a positive number")
     if plate_feet is None:
@@ -220,12 +244,13 @@ def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence
         plates = tuple(FootWrench(force=f, point=p, torque=t) for f, p, t, *_ in parts)
         corners = tuple(c for *_, c in parts)
         forces = ForceData(time=np.arange(n) / analog_rate, feet={}, rate_hz=analog_rate, source=path,
-                           plates=plates, plate_corners=corners)
+                           plates=plates, plate_corners=corners, vertical_axis=vertical_axis)
         return markers, forces
     mapping = _plate_map(plate_feet, len(platforms), path)
     wrenches = {k: _plate_wrench(platforms[k], k, path, rot, unloaded_n)
                 for k in sorted(set(mapping["r"] + mapping["l"]))}
     n = next(iter(wrenches.values()))[0].shape[0]
     feet = {foot: combine_wrenches([wrenches[k][:4] for k in mapping[foot]], unloaded_n) for foot in ("r", "l")}
-    forces = ForceData(time=np.arange(n) / analog_rate, feet=feet, rate_hz=analog_rate, source=path)
+    forces = ForceData(time=np.arange(n) / analog_rate, feet=feet, rate_hz=analog_rate, source=path,
+                       vertical_axis=vertical_axis)
     return markers, forces

@@ -74,6 +74,7 @@ class ForceData:
 
     A C3D file read without a plate-to-foot assignment has no feet yet but its force plates:
     plates[k] the wrench on whatever stands on plate k, plate_corners[k] (4, 3) m its corners.
+    vertical_axis: the lab's up axis a C3D file was read with ("z" or "y"; None for other files).
     """
 
     time: np.ndarray
@@ -82,3 +83,4 @@ class ForceData:
     source: Path | None = None
     plates: tuple[FootWrench, ...] = ()
     plate_corners: tuple[np.ndarray, ...] = ()
+    vertical_axis: str | None = None

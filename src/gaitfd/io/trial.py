@@ -10,7 +10,7 @@ Schema (every key optional unless marked *required*; paths are relative to the t
     file = "walk.trc"                # required; .trc or .c3d
     static = "static.trc"            # static pose (.trc or .c3d)
     map = "opensim-gait"             # a marker map shipped in gaitfd/data/maps, or a .toml path
-    vertical_axis = "z"              # .c3d only: the lab's up axis, "z" (default) or "y"
+    vertical_axis = "auto"           # .c3d only: the lab's up axis, "z", "y" or "auto" (the plates')
     [forces]
     file = "walk_grf.mot"            # required unless markers.file is a .c3d; .mot/.sto (or .c3d)
     external_loads = "walk_grf.xml"  # OpenSim ExternalLoads, OR the two tables below
@@ -171,9 +171,10 @@ def load_trial_spec(path: str | os.PathLike) -> TrialSpec:
     static_file = c.file(markers, "static", "markers.static", suffixes=(".trc", ".c3d"))
     marker_map = c.string(markers, "map", "markers.map", DEFAULT_MAP)
     map_path = _resolve_map(c, marker_map)
-    vertical_axis = c.string(markers, "vertical_axis", "markers.vertical_axis", "z").lower()
-    if vertical_axis not in AXIS_MAPS:
-        raise c.err("markers.vertical_axis", f"must be \"z\" or \"y\", got {markers['vertical_axis']!r}")
+    vertical_axis = c.string(markers, "vertical_axis", "markers.vertical_axis", "auto").lower()
+    if vertical_axis not in (*AXIS_MAPS, "auto"):
+        raise c.err("markers.vertical_axis",
+                    f"must be \"auto\", \"z\" or \"y\", got {markers['vertical_axis']!r}")
     uses_c3d = markers_file.suffix.lower() == ".c3d" or (
         static_file is not None and static_file.suffix.lower() == ".c3d")
     if "vertical_axis" in markers and not uses_c3d:
@@ -280,9 +281,9 @@ def _plates(c: Checker, forces: dict) -> dict[str, tuple[int, ...]] | None:
 # --------------------------------------------------------------------------- load_trial
 
 
-def _read_markers(path: Path, spec: TrialSpec) -> MarkerData:
+def _read_markers(path: Path, spec: TrialSpec, vertical_axis: str) -> MarkerData:
     if path.suffix.lower() == ".c3d":
-        return read_c3d(path, plate_feet=spec.plate_feet, vertical_axis=spec.vertical_axis,
+        return read_c3d(path, plate_feet=spec.plate_feet, vertical_axis=vertical_axis,
                         require_forces=False)[0]
     return read_trc(path)
 
@@ -294,7 +295,7 @@ def load_trial(spec: TrialSpec) -> Trial:
         markers, forces = read_c3d(spec.markers_file, plate_feet=spec.plate_feet,
                                    vertical_axis=spec.vertical_axis)
     else:
-        markers = _read_markers(spec.markers_file, spec)
+        markers = _read_markers(spec.markers_file, spec, spec.vertical_axis)
         if spec.forces_file.suffix.lower() == ".c3d":
             forces = read_c3d(spec.forces_file, plate_feet=spec.plate_feet,
                               vertical_axis=spec.vertical_axis)[1]
@@ -302,7 +303,8 @@ def load_trial(spec: TrialSpec) -> Trial:
             columns = (read_external_loads(spec.external_loads) if spec.external_loads is not None
                        else spec.force_columns)
             forces = load_forces(spec.forces_file, columns)
-    static = _read_markers(spec.static_file, spec) if spec.static_file is not None else None
+    axis = forces.vertical_axis or spec.vertical_axis  # a static trial often has no plates: the walk's axis
+    static = _read_markers(spec.static_file, spec, axis) if spec.static_file is not None else None
     for ref in (spec.reference_ik, spec.reference_id):  # read at the end of a run: check them now
         if ref is not None:
             read_sto(ref)
