@@ -38,7 +38,8 @@ def _trial_text(corpus_toml: Path, marker_file: Path | None = None, window=None)
     lines += ["[markers]", f'file = "{marker_file or (corpus_toml.parent / m["file"]).resolve()}"']
     if "static" in m:
         lines.append(f'static = "{(corpus_toml.parent / m["static"]).resolve()}"')
-    lines.append(f'map = "{m["map"]}"')
+    if "map" in m:
+        lines.append(f'map = "{m["map"]}"')
     if window:
         lines += ["[window]", f"start_s = {window[0]}", f"end_s = {window[1]}"]
     return "\n".join(lines) + "\n"

@@ -17,8 +17,8 @@ from .io.data import MarkerData
 from .io.trial import Trial
 from .model import ik
 from .model.markers import (
-    MarkerMap, fill_from_clusters, load_marker_map, missing_segments, motion_landmarks, resolve_marker_map,
-    static_landmarks,
+    MarkerMap, choose_marker_map, fill_from_clusters, load_marker_map, missing_segments, motion_landmarks,
+    resolve_marker_map, static_landmarks,
 )
 from .model.scaling import build_subject_model, foot_landmark_locals
 from .model.segments import Model
@@ -272,9 +272,14 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     notes: list[str] = []
     info: list[str] = []
     inputs: dict = {}
-    mmap = load_marker_map(spec.marker_map_path if spec.marker_map_path else spec.marker_map)
-    mmap, map_notes = resolve_marker_map(mmap, trial.static if trial.static is not None else trial.markers,
-                                         trial.markers)
+    static = trial.static if trial.static is not None else trial.markers
+    if spec.marker_map_path is None:
+        mmap, line = choose_marker_map(static, trial.markers)
+        info.append(line)
+    else:
+        mmap = load_marker_map(spec.marker_map_path)
+    inputs["marker_map"] = mmap.name if spec.marker_map_path is None else spec.marker_map
+    mmap, map_notes = resolve_marker_map(mmap, static, trial.markers)
     notes.extend(map_notes)
     _check_markers(mmap, trial.static if trial.static is not None else trial.markers, trial.markers)
     used = mmap.required_markers() | mmap.static_markers() | {m for ms in mmap.segment_markers.values() for m in ms}
@@ -344,7 +349,7 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     mmap, static, slm, mlm, forces, window = c.mmap, c.static, c.static_lm, c.motion_lm, c.forces, c.window
     notes.extend(c.notes)
     for seg in missing_segments(mmap):
-        msg = f"marker map {spec.marker_map}: segment {seg} has no landmarks; its joint stays neutral"
+        msg = f"marker map {c.inputs['marker_map']}: segment {seg} has no landmarks; its joint stays neutral"
         warnings.warn(msg)
         notes.append(msg)
     markers = c.markers
@@ -361,7 +366,7 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     for seg in missing_segments(mmap):
         coord = _SEGMENT_COORD[seg]
         if coord is None:
-            raise UserError(f"marker map {spec.marker_map}", "the trunk needs r_hip, l_hip and neck landmarks",
+            raise UserError(f"marker map {c.inputs['marker_map']}", "the trunk needs r_hip, l_hip and neck landmarks",
                             "add them to the map")
         free[model.coord(coord)] = False
         fixed.append(coord)

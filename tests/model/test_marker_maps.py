@@ -326,3 +326,29 @@ def test_shipped_maps_resolve_on_their_marker_sets(case):
     assert 0.40 < geom.thigh < 0.50 and 0.40 < geom.shank < 0.48
     assert 0.15 < geom.toe[0] - geom.heel[0] < 0.21   # heel to the metatarsal heads (the rigid foot ends there)
     assert 0.40 < geom.neck[1] < 0.55
+
+
+@pytest.mark.parametrize("case,expected", [("pig_full", "plug-in-gait"), ("pig_lower", "plug-in-gait"),
+                                           ("isb", "isb-fullbody"), ("opensim", "opensim-gait")])
+def test_auto_map_picks_the_shipped_map_of_the_marker_set(case, expected):
+    if case == "opensim":
+        from gaitfd.io.trc import read_trc
+        from gaitfd.io.trial import default_trial_path
+        data = read_trc(default_trial_path().parent / "subject01_static.trc")
+    else:
+        data = md({"pig_full": pig_markers(), "pig_lower": pig_markers(lower_only=True),
+                   "isb": isb_markers()}[case], name="walk.c3d")
+    from gaitfd.model.markers import choose_marker_map
+    mmap, note = choose_marker_map(data, data)
+    assert mmap.name == expected and f"marker map: {expected}" in note
+
+
+def test_auto_map_without_a_fitting_map_names_the_nearest():
+    from gaitfd.model.markers import choose_marker_map
+    names = pig_markers(lower_only=True)
+    del names["LASI"]
+    data = md(names, name="walk.c3d")
+    with pytest.raises(UserError) as e:
+        choose_marker_map(data, data)
+    assert e.value.where == "walk.c3d" and "nearest: plug-in-gait cannot place" in e.value.what
+    assert "LASI" in e.value.what and "markers.map" in e.value.hint

@@ -56,7 +56,7 @@ from gaitfd.io.sto import read_sto, read_text_file
 from gaitfd.io.toml_checks import Checker, table
 from gaitfd.io.trc import read_trc
 
-DEFAULT_MAP = "opensim-gait"
+DEFAULT_MAP = "auto"
 SHIPPED_TRIAL = "subject01_walk"
 
 _FOOT_COLUMNS = {"force": None, "point": None, "torque": None}
@@ -79,7 +79,7 @@ class TrialSpec:
     """A validated trial file. Paths are absolute; ``None`` means "not given" / "auto".
 
     mass_kg kg; height_m m or None; sex "male" | "female"; marker_map: the map name or path as
-    written, marker_map_path: the map file; vertical_axis: C3D lab up axis; forces_file None when
+    written ("auto" by default), marker_map_path: the map file (None for "auto"); vertical_axis: C3D lab up axis; forces_file None when
     the forces come from the markers' C3D; exactly one of external_loads / force_columns is set
     for .mot/.sto forces; plate_feet: 0-based plates per foot (C3D) or None (default order r, l);
     treadmill_speed_mps None = auto, 0 = overground; window_start_s / window_end_s s or None =
@@ -94,7 +94,7 @@ class TrialSpec:
     markers_file: Path
     static_file: Path | None
     marker_map: str
-    marker_map_path: Path
+    marker_map_path: Path | None
     vertical_axis: str
     forces_file: Path | None
     external_loads: Path | None
@@ -206,7 +206,9 @@ def load_trial_spec(path: str | os.PathLike) -> TrialSpec:
     )
 
 
-def _resolve_map(c: Checker, marker_map: str) -> Path:
+def _resolve_map(c: Checker, marker_map: str) -> Path | None:
+    if marker_map == "auto":
+        return None
     looks_like_path = marker_map.lower().endswith(".toml") or "/" in marker_map or os.sep in marker_map
     if looks_like_path:
         return c.file({"map": marker_map}, "map", "markers.map", suffixes=(".toml",))
@@ -217,7 +219,7 @@ def _resolve_map(c: Checker, marker_map: str) -> Path:
     known = sorted(p.stem for p in shipped.glob("*.toml")) if shipped.is_dir() else []
     near = difflib.get_close_matches(marker_map, known, n=1)
     hint = (f"did you mean {near[0]!r}? " if near else "") + (
-        f"shipped maps: {', '.join(known)}; " if known else "") + "or give the path of a map .toml file"
+        f"shipped maps: {', '.join(known)}; " if known else "") + "\"auto\", or the path of a map .toml file"
     raise c.err("markers.map", f"unknown marker map {marker_map!r}", hint)
 
 

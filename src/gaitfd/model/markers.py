@@ -251,6 +251,42 @@ def resolve_marker_map(mmap: MarkerMap, static: MarkerData, motion: MarkerData) 
     return MarkerMap(mmap.name, mmap.source, chosen, segs, {k: (v,) for k, v in chosen.items()}), notes
 
 
+def _nearest_alternative(options, static: MarkerData, motion: MarkerData) -> str:
+    """What the alternative the data come nearest to lacks (the most of its markers present)."""
+    def present(lm):
+        names = set(lm.static_names()) | set(lm.motion_names())
+        return sum(_has_data(static, m) and _has_data(motion, m) for m in names) - 0.01 * len(names)
+    return _unusable(max(options, key=present), static, motion)
+
+
+def choose_marker_map(static: MarkerData, motion: MarkerData) -> tuple[MarkerMap, str]:
+    """The shipped map that fits the data (``map = "auto"``): of those whose trunk and leg landmarks
+    (``REQUIRED``) can all be placed, the one that places the most landmarks and segment markers
+    (ties: the first by name). Returns (map, a note saying which); a ``UserError`` when none fits,
+    naming what each map lacks."""
+    best, lacks = None, []
+    for name in shipped_maps():
+        mmap = load_marker_map(name)
+        alts = mmap.alternatives or {k: (v,) for k, v in mmap.landmarks.items()}
+        usable = {k for k, opts in alts.items() if any(not _unusable(lm, static, motion) for lm in opts)}
+        missing = [k for k in REQUIRED if k in alts and k not in usable]
+        if missing:
+            lacks.append((len(missing), f"{name} cannot place {', '.join(missing[:4])}"
+                          f"{' …' if len(missing) > 4 else ''} ({_nearest_alternative(alts[missing[0]], static, motion)})"))
+            continue
+        score = len(usable) + sum(_has_data(static, m) and _has_data(motion, m)
+                                  for ms in mmap.segment_markers.values() for m in ms)
+        if best is None or score > best[0]:
+            best = (score, mmap)
+    if best is None:
+        lacks.sort(key=lambda x: x[0])
+        raise UserError(_file(motion), "no shipped marker map fits its markers; nearest: "
+                        + "; ".join(text for _, text in lacks),
+                        "write a marker map for this marker set (README: Marker maps) and give it "
+                        "as markers.map in the trial file")
+    return best[1], f"marker map: {best[1].name} (map = \"auto\": the shipped map that fits the markers)"
+
+
 def _mean_of(md: MarkerData, names, where) -> np.ndarray:
     for n in names:
         if n not in md.names:
