@@ -16,10 +16,8 @@ from .errors import UserError
 from .io.data import MarkerData
 from .io.trial import Trial
 from .model import ik
-from .model.markers import (
-    MarkerMap, choose_marker_map, fill_from_clusters, load_marker_map, missing_segments, motion_landmarks,
-    resolve_marker_map, static_landmarks,
-)
+from .model.landmarks import fill_from_clusters, motion_landmarks, static_landmarks
+from .model.markers import MarkerMap, choose_marker_map, load_marker_map, missing_segments, resolve_marker_map
 from .model.scaling import build_subject_model, foot_landmark_locals
 from .model.segments import Model
 from .prep.heading import find_heading, rotate_forces, rotate_markers

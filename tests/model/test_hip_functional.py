@@ -12,7 +12,8 @@ import pytest
 from gaitfd.errors import UserError
 from gaitfd.io.data import MarkerData
 from gaitfd.model.hip_centre import functional_centre, harrington_hip, hip_landmark, pelvis_frame
-from gaitfd.model.markers import load_marker_map, static_landmarks
+from gaitfd.model.landmarks import static_landmarks
+from gaitfd.model.markers import load_marker_map
 
 # pelvis markers in the pelvis frame (x forward, y up, z right), m: PW 240 mm, PD 160 mm
 ASIS_R, ASIS_L = np.array([0.0, 0.0, 0.12]), np.array([0.0, 0.0, -0.12])

@@ -9,7 +9,8 @@ import numpy as np
 
 from gaitfd.io.data import MarkerData
 from gaitfd.model.hip_centre import harrington_hip
-from gaitfd.model.markers import load_marker_map, motion_landmarks, resolve_marker_map, static_landmarks
+from gaitfd.model.landmarks import motion_landmarks, static_landmarks
+from gaitfd.model.markers import load_marker_map, resolve_marker_map
 
 PELVIS = {"RASI": [0.10, 1.00, 0.12], "LASI": [0.10, 1.00, -0.12],
           "RPSI": [-0.06, 1.02, 0.05], "LPSI": [-0.06, 1.02, -0.05]}

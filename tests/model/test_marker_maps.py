@@ -12,10 +12,8 @@ import pytest
 from gaitfd.errors import UserError
 from gaitfd.io.data import MarkerData
 from gaitfd.model.hip_centre import harrington_hip
-from gaitfd.model.markers import (
-    fill_from_clusters, load_marker_map, missing_segments, motion_landmarks, resolve_marker_map,
-    shipped_maps, static_landmarks,
-)
+from gaitfd.model.landmarks import fill_from_clusters, motion_landmarks, static_landmarks
+from gaitfd.model.markers import choose_marker_map, load_marker_map, missing_segments, resolve_marker_map, shipped_maps
 from gaitfd.model.scaling import build_subject_model
 
 
@@ -338,13 +336,11 @@ def test_auto_map_picks_the_shipped_map_of_the_marker_set(case, expected):
     else:
         data = md({"pig_full": pig_markers(), "pig_lower": pig_markers(lower_only=True),
                    "isb": isb_markers()}[case], name="walk.c3d")
-    from gaitfd.model.markers import choose_marker_map
     mmap, note = choose_marker_map(data, data)
     assert mmap.name == expected and f"marker map: {expected}" in note
 
 
 def test_auto_map_without_a_fitting_map_names_the_nearest():
-    from gaitfd.model.markers import choose_marker_map
     names = pig_markers(lower_only=True)
     del names["LASI"]
     data = md(names, name="walk.c3d")

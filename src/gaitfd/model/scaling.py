@@ -8,7 +8,8 @@ import numpy as np
 from ..errors import UserError
 from ..io.data import MarkerData
 from .human import HumanGeometry, build_human
-from .markers import MarkerMap, static_landmarks
+from .landmarks import static_landmarks
+from .markers import MarkerMap
 from .segments import Model
 
 HAND_FRACTION = 0.35  # hand length (wrist → MET3) as a fraction of the forearm; no hand markers
