@@ -81,7 +81,8 @@ def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3)):
     pts = np.zeros((4, 3, N_FRAMES))
     pts[3] = 1.0
     pts[:3, :2, :] = (marker_truth() @ turn.T).transpose(2, 1, 0)
-    pts[:3, 1, 20:23] = np.nan  # a 3-frame gap in LHEE
+    pts[:3, 1, 20:22] = np.nan  # a 3-frame gap in LHEE, its last frame written as (0, 0, 0)
+    pts[:3, 1, 22] = 0.0
     pts[:3, 2, :] = 7.0  # a model output, not a marker
     c["data"]["points"] = pts
     c.add_parameter("POINT", "UNITS", ["mm"])

@@ -203,3 +203,13 @@ def test_subject_prefix_is_dropped(write_trc, smooth):
     np.testing.assert_allclose(m.xyz, xyz, atol=1e-9)
     with pytest.raises(UserError, match="2 subject prefixes"):
         read_trc(write_trc("two.trc", t, ["Bob:M1", "Ann:M2", "M3"], xyz * 1000.0))
+
+
+def test_marker_at_the_origin_is_missing(write_trc, smooth):
+    """Some exporters write a missing marker as 0, 0, 0: a short run of them is filled like a gap."""
+    t, names, xyz = smooth
+    raw = xyz * 1000.0
+    raw[20:23, 1] = 0.0
+    m = read_trc(write_trc("zeros.trc", t, names, raw))
+    assert [name for name, _ in m.filled] == ["M2"] and "frames 21–23" in m.filled[0][1]
+    assert np.max(np.abs(m.xyz[20:23, 1] - xyz[20:23, 1])) < 2e-4

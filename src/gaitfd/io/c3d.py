@@ -17,7 +17,9 @@ overground walks over several plates, whose wrenches are added and whose CoP is 
 plates' mean surface height). Without ``plate_feet`` the plates are returned unassigned
 (``ForceData.plates``): :mod:`gaitfd.prep.plates` gives each plate contact to the foot standing on it.
 
-Time starts at 0 at the first stored frame, for markers and analog data alike.
+A marker is missing where its residual is negative or it sits at exactly (0, 0, 0), as some
+writers store a missing marker. Time starts at 0 at the first stored frame, for markers and
+analog data alike.
 """
 
 from __future__ import annotations
@@ -128,6 +130,7 @@ def _markers(c3d, path: Path, rot: np.ndarray, max_gap_frames: int) -> MarkerDat
     residuals = np.asarray(c3d["data"]["meta_points"]["residuals"], dtype=float)
     if residuals.size:
         xyz[residuals[0][keep].T < 0] = np.nan
+    xyz[np.all(xyz == 0.0, axis=-1)] = np.nan  # some writers store a missing marker as (0, 0, 0)
     n = xyz.shape[0]
     if n == 0:
         raise UserError(path, "no frames")

@@ -10,7 +10,8 @@ Layout (tab-separated; trailing tabs and blank cells tolerated)::
     1       0.000 ...
 
 Coordinates are converted to metres from ``Units`` (mm, cm, m) and kept in the file's frame
-(OpenSim files: x forward, y up, z right). An empty or NaN cell is a missing marker.
+(OpenSim files: x forward, y up, z right). An empty or NaN cell, or a marker at exactly (0, 0, 0),
+is a missing marker.
 
 Time: when the file's ``Time`` column is the ``DataRate`` grid rounded (every time within
 5 % of a frame of ``t0 + i / DataRate``, as OpenSim's 3-decimal times are), the exact grid is used so
@@ -189,6 +190,7 @@ def read_trc(path: str | os.PathLike, *, max_gap_frames: int = MAX_GAP_FRAMES) -
         rate = file_rate
     frames = np.arange(1, time.size + 1)
     filled: list = []
+    xyz[np.all(xyz == 0.0, axis=-1)] = np.nan  # some exporters write a missing marker as (0, 0, 0)
     xyz = fill_marker_gaps(time, names, xyz * scale, where=path, frames=frames,
                            max_gap_frames=max_gap_frames, report=filled)
     return MarkerData(time=time, names=tuple(names), xyz=xyz, rate_hz=float(rate), source=path,
