@@ -90,6 +90,18 @@ def trc_rename(path: Path, marker: str, new: str) -> None:
     path.write_text("\n".join(lines))
 
 
+def trc_z_up(path: Path) -> None:
+    """Write every marker's (x, y, z) as (x, -z, y): the file in a z-up lab frame."""
+    lines, rows = _trc(path)
+    for i in rows:
+        cells = lines[i].split("\t")
+        for c in range(2, len(cells) - 2, 3):
+            if cells[c + 1] and cells[c + 2]:
+                cells[c + 1], cells[c + 2] = str(-float(cells[c + 2])), cells[c + 1]
+        lines[i] = "\t".join(cells)
+    path.write_text("\n".join(lines))
+
+
 def trc_cell(path: Path, frame: int, column: int, value: str) -> None:
     lines, rows = _trc(path)
     cells = lines[rows[frame]].split("\t")
@@ -215,6 +227,9 @@ CASES = [
     Case("trc_marker_absent", T(lambda t: trc_rename(f(WALK)(t), "R.Thigh.Front", "R.Thigh.Frnt")), WALK),
     Case("trc_marker_no_data", T(lambda t: trc_blank(f(WALK)(t), "L.Toe.Tip")), WALK),
     Case("trc_marker_long_gap", T(lambda t: trc_blank(f(WALK)(t), "Sternum", slice(40, 80))), WALK),
+    Case("trc_z_up", T(lambda t: trc_z_up(f(WALK)(t))), WALK),
+    Case("map_auto_none_fits",
+         T(lambda t: (replace(t, 'map = "opensim-gait"', ""), trc_rename(f(WALK)(t), "R.ASIS", "RASIS"))), WALK),
     Case("static_cluster_marker_absent",
          T(lambda t: trc_rename(f(STATIC)(t), "R.Thigh.Rear", "R.Thigh.Back")), STATIC),
     # ---- the force file

@@ -4,7 +4,6 @@ z(t) with analytic derivatives."""
 
 from __future__ import annotations
 
-import difflib
 import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -17,7 +16,10 @@ from .io.data import MarkerData
 from .io.trial import Trial
 from .model import ik
 from .model.landmarks import fill_from_clusters, motion_landmarks, static_landmarks
-from .model.markers import MarkerMap, choose_marker_map, load_marker_map, missing_segments, resolve_marker_map
+from .model.markers import (
+    MarkerMap, check_marker_data, check_up_axis, choose_marker_map, load_marker_map, missing_segments,
+    resolve_marker_map,
+)
 from .model.scaling import build_subject_model, foot_landmark_locals
 from .model.segments import Model
 from .prep.heading import find_heading, rotate_forces, rotate_markers
@@ -121,34 +123,6 @@ def _window(trial: Trial, forces: PreparedForces, markers: MarkerData, marker_sp
                         f"valid {forces.valid_start_s:.3f}–{forces.valid_end_s:.3f} s)",
                         "set [window] start_s < end_s inside that span")
     return (float(start), float(end)), choice, auto
-
-
-def _check_markers(mmap: MarkerMap, static: MarkerData, motion: MarkerData) -> None:
-    """Every marker the map names must be in the static trial (landmark definitions and clusters)
-    and every cluster marker in the motion, each with data in some frame (a marker left empty in
-    every frame would make its landmark NaN, silently)."""
-    need_static, need_motion = {}, {}
-    for name, lm in mmap.landmarks.items():
-        st = lm.static
-        for m in (*st.get("mid", ()), *st.get("asis", ()), *st.get("sacral", ())):
-            need_static.setdefault(m, name)
-        for cluster in lm.clusters:
-            for m in cluster:
-                need_static.setdefault(m, name)
-                need_motion.setdefault(m, name)
-    map_name = Path(mmap.source).name
-    for data, needed in ((static, need_static), (motion, need_motion)):
-        where = str(data.source or "markers")
-        for m, landmark in needed.items():
-            if m not in data.names:
-                unused = [n for n in data.names if n not in needed]
-                near = difflib.get_close_matches(m, unused, n=1)
-                raise UserError(where, f"marker {m!r} (needed for {landmark}) is absent",
-                                (f"did you mean {near[0]!r}? " if near else "")
-                                + f"check the marker map {map_name} or the marker file")
-            if not np.isfinite(data.marker(m)).any():
-                raise UserError(where, f"marker {m!r} (needed for {landmark}) has no data in any frame",
-                                "every marker the marker map names must be captured")
 
 
 @dataclass(frozen=True)
@@ -279,7 +253,10 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     inputs["marker_map"] = mmap.name if spec.marker_map_path is None else spec.marker_map
     mmap, map_notes = resolve_marker_map(mmap, static, trial.markers)
     notes.extend(map_notes)
-    _check_markers(mmap, trial.static if trial.static is not None else trial.markers, trial.markers)
+    check_marker_data(mmap, trial.static if trial.static is not None else trial.markers, trial.markers)
+    for md in (trial.markers, trial.static):
+        if md is not None:
+            check_up_axis(mmap, md)
     used = mmap.required_markers() | mmap.static_markers() | {m for ms in mmap.segment_markers.values() for m in ms}
     for md in (trial.markers, trial.static):
         notes.extend(msg for name, msg in (md.filled if md is not None else ()) if name in used)

@@ -73,8 +73,9 @@ def marker_truth():
     return np.stack([rhee, lhee], axis=1)
 
 
-def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3)):
-    """The synthetic C3D, its lab turned by ``turn`` (points and plate corners)."""
+def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), offsets=None):
+    """The synthetic C3D, its lab turned by ``turn`` (points and plate corners); ``offsets`` (18,)
+    added to the analog channels (plates not zeroed)."""
     c = ezc3d.c3d()
     c["parameters"]["POINT"]["RATE"]["value"] = np.array([RATE])
     c["parameters"]["POINT"]["LABELS"]["value"] = list(labels)
@@ -90,7 +91,10 @@ def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3)):
     c["parameters"]["ANALOG"]["RATE"]["value"] = np.array([RATE * RATIO])
     c["parameters"]["ANALOG"]["LABELS"]["value"] = [f"{q}{k + 1}" for k in range(3)
                                                     for q in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")]
-    c["data"]["analogs"] = np.vstack([raw_channels(k) for k in range(3)])[None]
+    analogs = np.vstack([raw_channels(k) for k in range(3)])
+    if offsets is not None:
+        analogs = analogs + np.asarray(offsets, float)[:, None]
+    c["data"]["analogs"] = analogs[None]
     int_param(c, "FORCE_PLATFORM", "USED", [3])
     int_param(c, "FORCE_PLATFORM", "TYPE", [2, 2, 2])
     int_param(c, "FORCE_PLATFORM", "ZERO", [1, 0])
@@ -214,6 +218,24 @@ def test_vertical_axis_from_the_plates(c3d_file, tmp_path):
     tilted = write_c3d(tmp_path / "tilted.c3d", turn=np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]))
     with pytest.raises(UserError, match="do not face one lab axis"):  # plates facing x
         read_c3d(tilted)
+
+
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+def test_plates_not_zeroed_lose_their_unloaded_wrench(c3d_file, tmp_path):
+    """Plate 1 reads 40 N and 3 N·m while unloaded (and 6 N forward): the reader subtracts it."""
+    offsets = np.zeros(18)
+    offsets[6:12] = [6.0, 0.0, -40.0, 3000.0, -2000.0, 500.0]  # plate 1 (z-down frame), N and N·mm
+    drift = write_c3d(tmp_path / "drift.c3d", offsets=offsets)
+    feet = {"r": [0, 2], "l": 1}
+    _, clean = read_c3d(c3d_file, plate_feet=feet)
+    with pytest.warns(UserWarning, match=r"drift\.c3d: force platform 1 reads 40 N while unloaded"):
+        _, fixed = read_c3d(drift, plate_feet=feet)
+    left, ref = fixed.feet["l"], clean.feet["l"]
+    np.testing.assert_allclose(left.force, ref.force, atol=1e-3)
+    loaded = ref.force[:, 1] > 50.0
+    np.testing.assert_allclose(left.point[loaded], ref.point[loaded], atol=1e-5)
+    np.testing.assert_allclose(left.torque[loaded], ref.torque[loaded], atol=1e-5)
+    np.testing.assert_array_equal(fixed.feet["r"].force, clean.feet["r"].force)  # zeroed: untouched
 
 
 def test_not_a_c3d(tmp_path):

@@ -25,6 +25,7 @@ analog data alike.
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -42,6 +43,9 @@ AXIS_MAPS = {
 
 #: POINT groups that hold model outputs, not markers (Vicon Plug-in Gait etc.).
 _NON_MARKER_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")
+
+#: N: samples this close to a plate's unloaded level are unloaded (baseline estimate).
+BASELINE_BAND_N = 5.0
 
 _FORCE_UNITS = {"n": 1.0, "newton": 1.0, "newtons": 1.0, "kn": 1e3}
 
@@ -179,6 +183,15 @@ def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: 
     point = (np.asarray(pf["center_of_pressure"], dtype=float).T * pscale) @ rot.T
     torque = (np.asarray(pf["Tz"], dtype=float).T * fscale * pscale) @ rot.T
     centre = rot @ corners.mean(axis=0)
+    baseline = unloaded_baseline(force[:, 1])
+    if baseline is not None:  # not zeroed: remove the unloaded wrench, then the CoP anew
+        quiet = np.abs(force[:, 1] - baseline) < BASELINE_BAND_N
+        moment = (np.asarray(pf["moment"], dtype=float).T * fscale * pscale) @ rot.T + np.cross(centre, force)
+        force = force - np.median(force[quiet], axis=0)
+        moment = moment - np.median(moment[quiet], axis=0)
+        point, torque = cop_on_surface(force, moment, centre, unloaded_n)
+        warnings.warn(f"{path}: force platform {k} reads {baseline:.0f} N while unloaded (not zeroed): "
+                      f"its unloaded wrench is subtracted", stacklevel=3)
     loaded = np.abs(force[:, 1]) >= unloaded_n
     if loaded.any() and np.median(force[loaded, 1]) < 0:
         force, torque = -force, -torque
@@ -189,16 +202,27 @@ def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: 
     return force, point, torque, centre, corners @ rot.T
 
 
-def combine_wrenches(parts, unloaded_n: float) -> FootWrench:
-    """Add several plates' wrenches, ``parts`` [(force, point, torque, centre)] (n, 3) arrays and (3,);
-    the CoP is recomputed on their mean surface height."""
-    if len(parts) == 1:
-        f, p, t, _ = parts[0]
-        return FootWrench(force=f, point=p, torque=t)
-    force = sum(f for f, _, _, _ in parts)
-    moment = sum(np.cross(p, f) + t for f, p, t, _ in parts)  # about the origin
-    h = float(np.mean([c[1] for _, _, _, c in parts]))
-    centre = np.mean([c for _, _, _, c in parts], axis=0)
+def unloaded_baseline(fy: np.ndarray) -> float | None:
+    """The vertical force (N) a plate reads while unloaded, when it is not zeroed: the level of its
+    largest quiet cluster (1 N bins, at least 10 % of the samples within ``BASELINE_BAND_N``) when
+    that is 3–150 N from zero; None for a zeroed plate or one never unloaded."""
+    fy = fy[np.isfinite(fy)]
+    if fy.size < 10 or np.ptp(fy) < 1.0:
+        return None
+    counts, edges = np.histogram(fy, bins=max(1, int(np.ptp(fy))))
+    level = 0.5 * (edges[np.argmax(counts)] + edges[np.argmax(counts) + 1])
+    quiet = np.abs(fy - level) < BASELINE_BAND_N
+    if quiet.mean() < 0.1:
+        return None
+    level = float(np.median(fy[quiet]))
+    return level if 3.0 <= abs(level) <= 150.0 else None
+
+
+def cop_on_surface(force: np.ndarray, moment: np.ndarray, centre: np.ndarray, unloaded_n: float):
+    """(point, torque) (n, 3) of a wrench given as force and moment about the origin (n, 3): the
+    centre of pressure on the horizontal surface through ``centre`` and the free (vertical) moment;
+    where the vertical force is below ``unloaded_n``, ``centre`` and 0."""
+    h = float(centre[1])
     fy = force[:, 1]
     loaded = np.abs(fy) >= unloaded_n
     safe = np.where(loaded, fy, 1.0)
@@ -210,6 +234,20 @@ def combine_wrenches(parts, unloaded_n: float) -> FootWrench:
     torque[:, 1] = moment[:, 1] - (point[:, 2] * force[:, 0] - point[:, 0] * force[:, 2])
     point[~loaded] = centre
     torque[~loaded] = 0.0
+    return point, torque
+
+
+def combine_wrenches(parts, unloaded_n: float) -> FootWrench:
+    """Add several plates' wrenches, ``parts`` [(force, point, torque, centre)] (n, 3) arrays and (3,);
+    the CoP is recomputed on their mean surface height."""
+    if len(parts) == 1:
+        f, p, t, _ = parts[0]
+        return FootWrench(force=f, point=p, torque=t)
+    force = sum(f for f, _, _, _ in parts)
+    moment = sum(np.cross(p, f) + t for f, p, t, _ in parts)  # about the origin
+    centre = np.mean([c for _, _, _, c in parts], axis=0)
+    centre[1] = float(np.mean([c[1] for _, _, _, c in parts]))
+    point, torque = cop_on_surface(force, moment, centre, unloaded_n)
     return FootWrench(force=force, point=point, torque=torque)
 
 

@@ -279,8 +279,8 @@ def choose_marker_map(static: MarkerData, motion: MarkerData) -> tuple[MarkerMap
             best = (score, mmap)
     if best is None:
         lacks.sort(key=lambda x: x[0])
-        raise UserError(file_label(motion), "no shipped marker map fits its markers; nearest: "
-                        + "; ".join(text for _, text in lacks),
+        raise UserError(file_label(motion), f"no shipped marker map fits its markers; nearest: {lacks[0][1]}"
+                        + "; also tried: " + ", ".join(text.split(" ", 1)[0] for _, text in lacks[1:]),
                         "write a marker map for this marker set (README: Marker maps) and give it "
                         "as markers.map in the trial file")
     return best[1], f"marker map: {best[1].name} (map = \"auto\": the shipped map that fits the markers)"
@@ -289,3 +289,52 @@ def choose_marker_map(static: MarkerData, motion: MarkerData) -> tuple[MarkerMap
 def missing_segments(mmap: MarkerMap) -> list[str]:
     """Segments (other than those that must exist) whose landmarks the map does not define."""
     return [seg for seg, lms in SEGMENT_LANDMARKS.items() if not all(lm in mmap.landmarks for lm in lms)]
+
+
+def check_up_axis(mmap: MarkerMap, md: MarkerData) -> None:
+    """The pelvis must stand above the feet along y (up) in the file as read: a marker file written
+    in a z-up lab frame (TRC) or read with the wrong vertical axis is an error naming the axis."""
+    def median_of(names):
+        idx = [md.index(m) for m in dict.fromkeys(names) if m in md.names]
+        return np.nanmedian(md.xyz[:, idx, :].reshape(-1, 3), axis=0) if idx else np.full(3, np.nan)
+    lms = mmap.landmarks
+    pelvis = median_of(m for k in ("r_hip", "l_hip") if k in lms for c in lms[k].clusters for m in c)
+    feet = median_of(m for k in ("r_heel", "l_heel", "r_toe", "l_toe") if k in lms
+                     for m in lms[k].static.get("mid", ()))
+    d = pelvis - feet
+    if not np.all(np.isfinite(d)) or (d[1] > 0 and d[1] >= max(abs(d[0]), abs(d[2]))):
+        return
+    axis = "xyz"[int(np.argmax(np.abs(d)))]
+    sign = "" if d["xyz".index(axis)] > 0 else "-"
+    hint = ("set markers.vertical_axis in the trial file" if md.source and Path(md.source).suffix.lower() == ".c3d"
+            else "write the file in OpenSim's frame (y up), as the forces")
+    raise UserError(str(md.source or "markers"), f"the pelvis markers stand {np.linalg.norm(d):.2f} m above "
+                    f"the feet along {sign}{axis}, not y: the file is not y up", hint)
+
+
+def check_marker_data(mmap: MarkerMap, static: MarkerData, motion: MarkerData) -> None:
+    """Every marker the map names must be in the static trial (landmark definitions and clusters)
+    and every cluster marker in the motion, each with data in some frame (a marker left empty in
+    every frame would make its landmark NaN, silently)."""
+    need_static, need_motion = {}, {}
+    for name, lm in mmap.landmarks.items():
+        st = lm.static
+        for m in (*st.get("mid", ()), *st.get("asis", ()), *st.get("sacral", ())):
+            need_static.setdefault(m, name)
+        for cluster in lm.clusters:
+            for m in cluster:
+                need_static.setdefault(m, name)
+                need_motion.setdefault(m, name)
+    map_name = Path(mmap.source).name
+    for data, needed in ((static, need_static), (motion, need_motion)):
+        where = str(data.source or "markers")
+        for m, landmark in needed.items():
+            if m not in data.names:
+                unused = [n for n in data.names if n not in needed]
+                near = difflib.get_close_matches(m, unused, n=1)
+                raise UserError(where, f"marker {m!r} (needed for {landmark}) is absent",
+                                (f"did you mean {near[0]!r}? " if near else "")
+                                + f"check the marker map {map_name} or the marker file")
+            if not np.isfinite(data.marker(m)).any():
+                raise UserError(where, f"marker {m!r} (needed for {landmark}) has no data in any frame",
+                                "every marker the marker map names must be captured")
