@@ -29,15 +29,22 @@ def _progress_logging(rep) -> None:
         log.propagate = False
 
 
+#: s: the longest window the calibrations simulate per candidate (a long treadmill record holds
+#: dozens of measured cycles; three are enough for the weights not to fit one cycle).
+MAX_TUNING_S = 4.0
+
+
 def tuning_windows(subject) -> list[tuple[float, float]]:
     """The case-2 weights are tuned on the analysis window and on the longest window in which every
-    foot on the ground has measured force (several cycles), so they do not just fit one cycle."""
+    foot on the ground has measured force (several cycles; its first ``MAX_TUNING_S`` at most), so
+    they do not just fit one cycle."""
     lo = max(subject.forces.valid_start_s, float(subject.time[0]))
     hi = min(subject.forces.valid_end_s, float(subject.time[-1]))
     wins = [subject.window]
     measured = subject.inputs.get("window", {}).get("longest_measured_s")
     try:
         lw = tuple(measured) if measured else longest_window(subject.forces.events, lo, hi)
+        lw = (lw[0], min(lw[1], lw[0] + MAX_TUNING_S))
         if lw[1] - lw[0] > subject.window[1] - subject.window[0] + 0.05:
             wins.append(lw)
     except UserError:
