@@ -184,7 +184,7 @@ def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: 
     torque = (np.asarray(pf["Tz"], dtype=float).T * fscale * pscale) @ rot.T
     centre = rot @ corners.mean(axis=0)
     baseline = unloaded_baseline(force[:, 1])
-    if baseline is not None:  # not zeroed: remove the unloaded wrench, then the CoP anew
+    if baseline is not None and "moment" in pf:  # not zeroed: remove the unloaded wrench, then the CoP anew
         quiet = np.abs(force[:, 1] - baseline) < BASELINE_BAND_N
         moment = (np.asarray(pf["moment"], dtype=float).T * fscale * pscale) @ rot.T + np.cross(centre, force)
         force = force - np.median(force[quiet], axis=0)
@@ -209,7 +209,7 @@ def unloaded_baseline(fy: np.ndarray) -> float | None:
     fy = fy[np.isfinite(fy)]
     if fy.size < 10 or np.ptp(fy) < 1.0:
         return None
-    counts, edges = np.histogram(fy, bins=max(1, int(np.ptp(fy))))
+    counts, edges = np.histogram(fy, bins=min(5000, max(1, int(np.ptp(fy)))))
     level = 0.5 * (edges[np.argmax(counts)] + edges[np.argmax(counts) + 1])
     quiet = np.abs(fy - level) < BASELINE_BAND_N
     if quiet.mean() < 0.1:
