@@ -8,7 +8,12 @@ Variants of the development corpus (../shared/data), written into OUT/trials:
 - the qualisys C3D turned 180° about the vertical, shifted, and written in a y-up lab frame
   (markers and plate corners): it must give the corpus run's numbers;
 - the qualisys C3D with its first plate emptied (one plate): the window's last fallback, a single
-  stance, with the stated mass kept.
+  stance, with the stated mass kept;
+- the qualisys C3D with its first plate not zeroed (a constant offset on its vertical channel,
+  ≈ 40 N): the reader subtracts the unloaded wrench;
+- the btk C3Ds (walk and static) with Vicon Nexus subject prefixes on the labels ("Subject01:LASI"):
+  the same numbers as the corpus run.
+The corpus trial files name no marker map: every variant also exercises `map = "auto"`.
 Prints the table (Markdown, the `make corpus` layout) and writes OUT/handover.md.
 """
 
@@ -26,10 +31,12 @@ from corpus import HERE, REPO, _data_present, _table, run_trial
 WINDOWS_S = {"btk_plugingait_3plates_74kg": (0.75, 2.19), "kineticstoolkit_cgm21_4plates": (0.40, 1.78),
              "qualisys_fullbody_2plates": (0.25, 1.005)}
 QUALISYS = "qualisys_fullbody_2plates"
+BTK = "btk_plugingait_3plates_74kg"
 
 
-def _trial_text(corpus_toml: Path, marker_file: Path | None = None, window=None) -> str:
-    """The corpus trial file with absolute data paths, another marker file, a [window]."""
+def _trial_text(corpus_toml: Path, marker_file: Path | None = None, window=None,
+                static_file: Path | None = None) -> str:
+    """The corpus trial file with absolute data paths, other marker files, a [window]."""
     doc = tomllib.loads(corpus_toml.read_text())
     lines = [f'name = "{doc["name"]}"', f'mass_kg = {doc["mass_kg"]}']
     if "height_m" in doc:
@@ -37,7 +44,7 @@ def _trial_text(corpus_toml: Path, marker_file: Path | None = None, window=None)
     m = doc["markers"]
     lines += ["[markers]", f'file = "{marker_file or (corpus_toml.parent / m["file"]).resolve()}"']
     if "static" in m:
-        lines.append(f'static = "{(corpus_toml.parent / m["static"]).resolve()}"')
+        lines.append(f'static = "{static_file or (corpus_toml.parent / m["static"]).resolve()}"')
     if "map" in m:
         lines.append(f'map = "{m["map"]}"')
     if window:
@@ -76,6 +83,29 @@ def _one_plate_c3d(src: Path, dst: Path, emptied: int = 0) -> None:
     c.write(str(dst))
 
 
+def _prefixed_c3d(src: Path, dst: Path, prefix: str = "Subject01:") -> None:
+    """The C3D with its point labels prefixed by a subject name, as Vicon Nexus writes them."""
+    import ezc3d
+
+    c = ezc3d.c3d(str(src))
+    labels = c["parameters"]["POINT"]["LABELS"]["value"]
+    c["parameters"]["POINT"]["LABELS"]["value"] = [prefix + str(v).strip() for v in labels]
+    c.write(str(dst))
+
+
+def _not_zeroed_c3d(src: Path, dst: Path, plate: int = 0, fraction: float = 0.05) -> None:
+    """The C3D with a constant offset on force plate ``plate``'s vertical-force channel (``fraction``
+    of its largest reading): a plate not zeroed before the capture."""
+    import ezc3d
+
+    c = ezc3d.c3d(str(src))
+    fz = int(np.asarray(c["parameters"]["FORCE_PLATFORM"]["CHANNEL"]["value"])[2, plate]) - 1
+    analogs = c["data"]["analogs"]
+    analogs[0, fz, :] += fraction * np.abs(analogs[0, fz, :]).max()
+    c["data"]["analogs"] = analogs
+    c.write(str(dst))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(REPO / "out" / "handover"))
@@ -95,8 +125,19 @@ def main(argv=None) -> int:
         c3d = (qual.parent / tomllib.loads(qual.read_text())["markers"]["file"]).resolve()
         _turned_c3d(c3d, trials_dir / "qualisys_turned180.c3d", 180.0)
         _one_plate_c3d(c3d, trials_dir / "qualisys_one_plate.c3d")
+        _not_zeroed_c3d(c3d, trials_dir / "qualisys_not_zeroed.c3d")
         variants += [(f"{QUALISYS} turned 180°, y up", qual, dict(marker_file=trials_dir / "qualisys_turned180.c3d")),
-                     (f"{QUALISYS} one plate", qual, dict(marker_file=trials_dir / "qualisys_one_plate.c3d"))]
+                     (f"{QUALISYS} one plate", qual, dict(marker_file=trials_dir / "qualisys_one_plate.c3d")),
+                     (f"{QUALISYS} plate 0 not zeroed", qual,
+                      dict(marker_file=trials_dir / "qualisys_not_zeroed.c3d"))]
+    btk = HERE / "corpus" / f"{BTK}.toml"
+    if _data_present(btk):
+        m = tomllib.loads(btk.read_text())["markers"]
+        for key in ("file", "static"):
+            _prefixed_c3d((btk.parent / m[key]).resolve(), trials_dir / f"btk_prefixed_{key}.c3d")
+        variants.append((f"{BTK} with subject prefixes", btk,
+                         dict(marker_file=trials_dir / "btk_prefixed_file.c3d",
+                              static_file=trials_dir / "btk_prefixed_static.c3d")))
     if not variants:
         print("no corpus data (../shared/data beside the repo): nothing to run", file=sys.stderr)
         return 0

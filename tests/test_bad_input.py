@@ -323,8 +323,9 @@ def runs(request, tmp_path_factory) -> Runs:
     wanted = [item.callspec.params["case"] for item in request.session.items
               if getattr(item, "originalname", "") == "test_broken_input" and hasattr(item, "callspec")]
     done = Runs(tmp_path_factory)
+    folders = [tmp_path_factory.mktemp(c.id) for c in wanted]  # here: mktemp is not thread-safe
     with ThreadPoolExecutor(WORKERS) as pool:
-        for r in pool.map(lambda c: _run(c, tmp_path_factory.mktemp(c.id)), wanted):
+        for r in pool.map(_run, wanted, folders):
             done[r.case.id] = r
     return done
 
