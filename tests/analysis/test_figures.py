@@ -214,3 +214,19 @@ def test_convergence_log_scale_only_when_positive(tmp_path):
     assert fig.axes[0].get_yscale() == "linear"
     with pytest.raises(ValueError, match="history"):
         F.plot_convergence(tmp_path / "c.png", [(1, 2)], "cost")
+
+
+def test_a_long_record_is_drawn_around_its_window():
+    """A 30 s treadmill record with a 1.2 s window: the axes show the window ± 0.6 s, not 30 s."""
+    import matplotlib.pyplot as plt
+
+    from gaitfd.analysis.figures.style import time_limits
+    fig, ax = plt.subplots()
+    t = np.linspace(0.0, 30.0, 3001)
+    time_limits(ax, t, window=(10.0, 11.2))
+    assert ax.get_xlim() == pytest.approx((9.4, 11.8))
+    time_limits(ax, t, window=(0.1, 1.3))          # clipped to the data at its start
+    assert ax.get_xlim() == pytest.approx((0.0, 1.9))
+    time_limits(ax, t)
+    assert ax.get_xlim() == pytest.approx((0.0, 30.0))
+    plt.close(fig)

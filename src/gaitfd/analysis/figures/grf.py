@@ -66,7 +66,7 @@ def _grf_figure(time, measured, consistent, simulated, show_cop, window, min_fy_
                 ax.axhline(0.0, color="0.5", lw=0.6)
                 ax.set_ylabel(ylabel)
                 ax.grid(alpha=0.3)
-                time_limits(ax, t)
+                time_limits(ax, t, window=window)
                 continue
             ax.plot(t, y(w), color=REF_COLOR, lw=1.2, label="measured")
             if foot in cons:
@@ -82,7 +82,7 @@ def _grf_figure(time, measured, consistent, simulated, show_cop, window, min_fy_
                 ax.axhline(0.0, color="0.8", lw=0.6, zorder=0)
             if r == 0:
                 ax.set_title(f"{SIDE.get(foot, foot)} foot", fontsize=11)
-            time_limits(ax, t)
+            time_limits(ax, t, window=window)
         axes[-1, c].set_xlabel("time (s)")
     if show_cop:
         axes[-1, 0].annotate(f"CoP shown where vertical force > {min_fy_cop:g} N",

@@ -42,7 +42,7 @@ def _joint_grid_figure(time, values: Mapping, reference: Mapping | None, window,
             ax.set_ylabel(f"{quantity} ({unit})")
             ax.grid(alpha=0.3)
             ax.axhline(0.0, color="0.8", lw=0.6, zorder=0)
-            time_limits(ax, t)
+            time_limits(ax, t, window=window)
     for c in range(2):
         visible = [axes[r, c] for r in range(len(rows)) if axes[r, c].get_visible()]
         if visible:

@@ -120,11 +120,16 @@ def case_colors(labels) -> dict[str, str]:
     return {lab: SIM_COLORS[k % len(SIM_COLORS)] for k, lab in enumerate(labels)}
 
 
-def time_limits(ax, *ts):
+def time_limits(ax, *ts, window=None):
+    """The x axis over the data's times (s); with ``window`` (t0, t1) s, at most the window and
+    max(0.5 s, half its length) either side (a long record would make the window a sliver)."""
     ts = [np.asarray(t, float) for t in ts if t is not None and np.size(t)]
     if ts:
         lo = min(float(t.min()) for t in ts)
         hi = max(float(t.max()) for t in ts)
+        if window is not None:
+            margin = max(0.5, 0.5 * (window[1] - window[0]))
+            lo, hi = max(lo, window[0] - margin), min(hi, window[1] + margin)
         if hi > lo:
             ax.set_xlim(lo, hi)
 
