@@ -399,3 +399,21 @@ def test_unbroken_copy_succeeds(trial_copy, tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["trial"] == "subject01_walk"
     assert not [p for p in out.iterdir() if p.name.startswith(".")], "temporary files left behind"
+
+
+def test_forces_that_do_not_carry_the_motion_are_warned(trial_copy, tmp_path):
+    """One plate reading 1.6 × its load (a wrong calibration): the run goes on, and says so."""
+    lines, lab = _mot(trial_copy.parent / MOT)
+    j = lines[lab].split("\t").index("ground_force_vy")
+    for i in range(lab + 1, len(lines)):
+        cells = lines[i].split("\t")
+        if len(cells) > j and cells[j].strip():
+            cells[j] = f"{1.6 * float(cells[j]):.6f}"
+            lines[i] = "\t".join(cells)
+    (trial_copy.parent / MOT).write_text("\n".join(lines))
+    out = tmp_path / "results"
+    proc = gaitfd("inverse", str(trial_copy), "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert "the measured forces do not carry the motion" in proc.stderr
+    notes = json.loads((out / "summary.json").read_text())["notes"]
+    assert any("base residual of 2" in n and "% BW RMS" in n for n in notes), notes

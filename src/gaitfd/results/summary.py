@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,10 @@ from .files import JOINTS
 
 
 # OpenSim gait10dof18musc coordinate names for the reference comparison (our name → theirs)
+#: % body weight: a base residual of inverse dynamics above this (RMS over the window) means the
+#: measured forces do not carry the captured motion (the corpus: 3–9 %).
+RESIDUAL_WARN_PCT_BW = 15.0
+
 OPENSIM_NAMES = {
     "r_hip": "hip_flexion_r", "r_knee": "knee_angle_r", "r_ankle": "ankle_angle_r",
     "l_hip": "hip_flexion_l", "l_knee": "knee_angle_l", "l_ankle": "ankle_angle_l",
@@ -66,6 +71,14 @@ def inverse_summary(subject: Subject, inv: InverseResult) -> dict:
         k = int(np.argmax(np.abs(tau)))
         peaks[j] = float(tau[k])
     ev = subject.forces.events
+    residual_n = float(rms(np.hypot(res_m[:, 0], res_m[:, 1])))
+    notes = list(subject.notes)
+    pct = 100.0 * residual_n / (m.total_mass * m.gravity)
+    if pct > RESIDUAL_WARN_PCT_BW:
+        notes.append(f"the measured forces do not carry the motion: inverse dynamics leaves a base "
+                     f"residual of {pct:.0f} % BW RMS over the window (trials that hold: 3–9 %); check the "
+                     f"plates (which foot, zeroing, units), mass_kg and the window")
+        warnings.warn(notes[-1])
     return {
         "trial": subject.trial.spec.name,
         "gaitfd_version": __version__,
@@ -81,7 +94,7 @@ def inverse_summary(subject: Subject, inv: InverseResult) -> dict:
             "fixed_coordinates": list(subject.fixed_coords),
         },
         "inverse_dynamics": {
-            "residual_force_rms_N": float(rms(np.hypot(res_m[:, 0], res_m[:, 1]))),
+            "residual_force_rms_N": residual_n,
             "residual_rms": {"x_force_N": float(rms(res_m[:, 0])), "y_force_N": float(rms(res_m[:, 1])),
                              "trunk_moment_Nm": float(rms(res_m[:, 2]))},
             "residual_max_abs": {"x_force_N": float(np.abs(res_m[:, 0]).max()), "y_force_N": float(np.abs(res_m[:, 1]).max()),
@@ -97,7 +110,7 @@ def inverse_summary(subject: Subject, inv: InverseResult) -> dict:
         },
         "reference": reference_comparison(subject, inv),
         "inputs": subject.inputs,
-        "notes": list(subject.notes),
+        "notes": notes,
         **opensim_cmc(subject),
     }
 
