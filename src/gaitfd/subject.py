@@ -260,6 +260,7 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     used = mmap.required_markers() | mmap.static_markers() | {m for ms in mmap.segment_markers.values() for m in ms}
     for md in (trial.markers, trial.static):
         notes.extend(msg for name, msg in (md.filled if md is not None else ()) if name in used)
+    notes.extend(trial.forces.notes)
     markers, static, raw_forces, inputs["heading"] = _orient(mmap, trial.markers, trial.static, trial.forces)
     markers, gap_notes = fill_from_clusters(mmap, markers, _complete_span(mmap, markers))
     notes.extend(gap_notes)

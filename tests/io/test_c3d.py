@@ -228,8 +228,9 @@ def test_plates_not_zeroed_lose_their_unloaded_wrench(c3d_file, tmp_path):
     drift = write_c3d(tmp_path / "drift.c3d", offsets=offsets)
     feet = {"r": [0, 2], "l": 1}
     _, clean = read_c3d(c3d_file, plate_feet=feet)
-    with pytest.warns(UserWarning, match=r"drift\.c3d: force platform 1 reads 40 N while unloaded"):
-        _, fixed = read_c3d(drift, plate_feet=feet)
+    _, fixed = read_c3d(drift, plate_feet=feet)
+    assert fixed.notes == ("drift.c3d: force platform 1 reads 40 N while unloaded (not zeroed): "
+                           "its unloaded wrench is subtracted",) and clean.notes == ()
     left, ref = fixed.feet["l"], clean.feet["l"]
     np.testing.assert_allclose(left.force, ref.force, atol=1e-3)
     loaded = ref.force[:, 1] > 50.0

@@ -25,7 +25,6 @@ analog data alike.
 from __future__ import annotations
 
 import os
-import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -166,7 +165,7 @@ def _plate_map(plate_feet, n_plates: int, path: Path) -> dict[str, list[int]]:
     return out
 
 
-def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: float):
+def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: float, notes: list):
     """(force, point, torque, centre, corners (4, 3)) of one plate in gaitfd's frame, SI, acting on
     the foot."""
     fscale = _FORCE_UNITS.get(str(pf["unit_force"]).strip().lower())
@@ -190,8 +189,8 @@ def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: 
         force = force - np.median(force[quiet], axis=0)
         moment = moment - np.median(moment[quiet], axis=0)
         point, torque = cop_on_surface(force, moment, centre, unloaded_n)
-        warnings.warn(f"{path}: force platform {k} reads {baseline:.0f} N while unloaded (not zeroed): "
-                      f"its unloaded wrench is subtracted", stacklevel=3)
+        notes.append(f"{path.name}: force platform {k} reads {baseline:.0f} N while unloaded (not zeroed): "
+                     f"its unloaded wrench is subtracted")
     loaded = np.abs(force[:, 1]) >= unloaded_n
     if loaded.any() and np.median(force[loaded, 1]) < 0:
         force, torque = -force, -torque
@@ -279,19 +278,20 @@ def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence
                                   vertical_axis=vertical_axis)
     if not analog_rate > 0:
         raise UserError(path, "the analog rate is not a positive number")
+    notes: list[str] = []
     if plate_feet is None:
-        parts = [_plate_wrench(platforms[k], k, path, rot, unloaded_n) for k in range(len(platforms))]
+        parts = [_plate_wrench(platforms[k], k, path, rot, unloaded_n, notes) for k in range(len(platforms))]
         n = parts[0][0].shape[0]
         plates = tuple(FootWrench(force=f, point=p, torque=t) for f, p, t, *_ in parts)
         corners = tuple(c for *_, c in parts)
         forces = ForceData(time=np.arange(n) / analog_rate, feet={}, rate_hz=analog_rate, source=path,
-                           plates=plates, plate_corners=corners, vertical_axis=vertical_axis)
+                           plates=plates, plate_corners=corners, vertical_axis=vertical_axis, notes=tuple(notes))
         return markers, forces
     mapping = _plate_map(plate_feet, len(platforms), path)
-    wrenches = {k: _plate_wrench(platforms[k], k, path, rot, unloaded_n)
+    wrenches = {k: _plate_wrench(platforms[k], k, path, rot, unloaded_n, notes)
                 for k in sorted(set(mapping["r"] + mapping["l"]))}
     n = next(iter(wrenches.values()))[0].shape[0]
     feet = {foot: combine_wrenches([wrenches[k][:4] for k in mapping[foot]], unloaded_n) for foot in ("r", "l")}
     forces = ForceData(time=np.arange(n) / analog_rate, feet=feet, rate_hz=analog_rate, source=path,
-                       vertical_axis=vertical_axis)
+                       vertical_axis=vertical_axis, notes=tuple(notes))
     return markers, forces

@@ -74,7 +74,8 @@ class ForceData:
 
     A C3D file read without a plate-to-foot assignment has no feet yet but its force plates:
     plates[k] the wrench on whatever stands on plate k, plate_corners[k] (4, 3) m its corners.
-    vertical_axis: the lab's up axis a C3D file was read with ("z" or "y"; None for other files).
+    vertical_axis: the lab's up axis a C3D file was read with ("z" or "y"; None for other files);
+    notes: what the reader corrected (one line each, for the run's notes).
     """
 
     time: np.ndarray
@@ -84,3 +85,4 @@ class ForceData:
     plates: tuple[FootWrench, ...] = ()
     plate_corners: tuple[np.ndarray, ...] = ()
     vertical_axis: str | None = None
+    notes: tuple[str, ...] = ()
