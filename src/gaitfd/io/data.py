@@ -27,8 +27,8 @@ def marker_labels(names, where) -> list[str]:
     out = [n.rsplit(":", 1)[1] if ":" in n else n for n in names]
     dup = sorted({n for n in out if n and out.count(n) > 1})
     if dup:
-        raise UserError(where, f"duplicate marker labels{' once the subject prefix is dropped' if prefixes else ''}: "
-                               f"{', '.join(dup)}")
+        why = " once the subject prefix is dropped" if prefixes else ""
+        raise UserError(where, f"duplicate marker labels{why}: {', '.join(dup)}")
     return out
 
 

@@ -9,7 +9,7 @@ Schema (every key optional unless marked *required*; paths are relative to the t
     [markers]
     file = "walk.trc"                # required; .trc or .c3d
     static = "static.trc"            # static pose (.trc or .c3d)
-    map = "opensim-gait"             # a marker map shipped in gaitfd/data/maps, or a .toml path
+    map = "opensim-gait"             # a marker map shipped in gaitfd/data/maps, a .toml path, or "auto"
     vertical_axis = "auto"           # .c3d only: the lab's up axis, "z", "y" or "auto" (the plates')
     [forces]
     file = "walk_grf.mot"            # required unless markers.file is a .c3d; .mot/.sto (or .c3d)
@@ -79,7 +79,8 @@ class TrialSpec:
     """A validated trial file. Paths are absolute; ``None`` means "not given" / "auto".
 
     mass_kg kg; height_m m or None; sex "male" | "female"; marker_map: the map name or path as
-    written ("auto" by default), marker_map_path: the map file (None for "auto"); vertical_axis: C3D lab up axis; forces_file None when
+    written ("auto" by default), marker_map_path: the map file (None for "auto"); vertical_axis:
+    C3D lab up axis ("auto", "z", "y"); forces_file None when
     the forces come from the markers' C3D; exactly one of external_loads / force_columns is set
     for .mot/.sto forces; plate_feet: 0-based plates per foot (C3D) or None (default order r, l);
     treadmill_speed_mps None = auto, 0 = overground; window_start_s / window_end_s s or None =

@@ -270,8 +270,9 @@ def choose_marker_map(static: MarkerData, motion: MarkerData) -> tuple[MarkerMap
         usable = {k for k, opts in alts.items() if any(not _unusable(lm, static, motion) for lm in opts)}
         missing = [k for k in REQUIRED if k in alts and k not in usable]
         if missing:
-            lacks.append((len(missing), f"{name} cannot place {', '.join(missing[:4])}"
-                          f"{' …' if len(missing) > 4 else ''} ({_nearest_alternative(alts[missing[0]], static, motion)})"))
+            more = " …" if len(missing) > 4 else ""
+            why = _nearest_alternative(alts[missing[0]], static, motion)
+            lacks.append((len(missing), f"{name} cannot place {', '.join(missing[:4])}{more} ({why})"))
             continue
         score = len(usable) + sum(_has_data(static, m) and _has_data(motion, m)
                                   for ms in mmap.segment_markers.values() for m in ms)
