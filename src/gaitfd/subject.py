@@ -251,6 +251,8 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     else:
         mmap = load_marker_map(spec.marker_map_path)
     inputs["marker_map"] = mmap.name if spec.marker_map_path is None else spec.marker_map
+    info.extend(trial.info)
+    inputs["subject"] = {"mass_kg": spec.mass_kg, "height_m": spec.height_m, "from_files": list(trial.info)}
     mmap, map_notes = resolve_marker_map(mmap, static, trial.markers)
     notes.extend(map_notes)
     check_marker_data(mmap, trial.static if trial.static is not None else trial.markers, trial.markers)

@@ -73,9 +73,10 @@ def marker_truth():
     return np.stack([rhee, lhee], axis=1)
 
 
-def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), offsets=None):
+def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), offsets=None, processing=None):
     """The synthetic C3D, its lab turned by ``turn`` (points and plate corners); ``offsets`` (18,)
-    added to the analog channels (plates not zeroed)."""
+    added to the analog channels (plates not zeroed); ``processing`` {name: value} PROCESSING
+    parameters (as Vicon writes Bodymass, Height)."""
     c = ezc3d.c3d()
     c["parameters"]["POINT"]["RATE"]["value"] = np.array([RATE])
     c["parameters"]["POINT"]["LABELS"]["value"] = list(labels)
@@ -103,6 +104,8 @@ def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), off
     c.add_parameter("FORCE_PLATFORM", "ORIGIN", np.tile(ORIGIN[:, None], (1, 3)))
     int_param(c, "FORCE_PLATFORM", "CHANNEL", np.arange(1, 19).reshape(3, 6).T)
     c.add_parameter("FORCE_PLATFORM", "CAL_MATRIX", np.zeros((6, 6, 3)))
+    for name, value in (processing or {}).items():
+        c.add_parameter("PROCESSING", name, np.array([float(value)]))
     c.write(str(path))
     return path
 
@@ -266,3 +269,28 @@ def test_c3d_trial_takes_markers_and_forces_from_the_c3d(c3d_file):
     with pytest.raises(UserError) as e:
         load_trial_spec(trial_file)
     assert e.value.where.endswith(": forces.external_loads") and "only applies to .mot/.sto" in e.value.what
+
+
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+def test_mass_and_height_from_the_c3d(tmp_path):
+    """A trial file without mass_kg / height_m takes Vicon's PROCESSING:Bodymass (kg) and Height (mm)."""
+    write_c3d(tmp_path / "walk.c3d", processing={"Bodymass": 64.5, "Height": 1712.0})
+    trial_file = tmp_path / "trial.toml"
+    trial_file.write_text('name = "synthetic"\n[markers]\nfile = "walk.c3d"\n'
+                          '[forces]\nplates = {r = [0, 2], l = 1}\n')
+    spec = load_trial_spec(trial_file)
+    assert spec.mass_kg is None and spec.height_m is None
+    trial = load_trial(spec)
+    assert (trial.spec.mass_kg, trial.spec.height_m) == (pytest.approx(64.5), pytest.approx(1.712))
+    assert trial.info == ("body mass 64.5 kg from walk.c3d (PROCESSING:Bodymass)",
+                          "height 1.712 m from walk.c3d (PROCESSING:Height)")
+    trial_file.write_text('name = "synthetic"\nmass_kg = 70\nheight_m = 1.8\n[markers]\nfile = "walk.c3d"\n'
+                          '[forces]\nplates = {r = [0, 2], l = 1}\n')
+    trial = load_trial(load_trial_spec(trial_file))  # the trial file wins
+    assert (trial.spec.mass_kg, trial.spec.height_m, trial.info) == (70.0, 1.8, ())
+    write_c3d(tmp_path / "walk.c3d")  # no PROCESSING group
+    trial_file.write_text('name = "synthetic"\n[markers]\nfile = "walk.c3d"\n'
+                          '[forces]\nplates = {r = [0, 2], l = 1}\n')
+    with pytest.raises(UserError) as e:
+        load_trial(load_trial_spec(trial_file))
+    assert e.value.where.endswith("trial.toml: mass_kg") and "PROCESSING:Bodymass" in e.value.what

@@ -110,6 +110,22 @@ def plates_vertical_axis(c3d, path: Path) -> str:
     return "y" if axes[0] == 1 else "z"
 
 
+def c3d_subject(path: str | os.PathLike) -> dict[str, float]:
+    """What a C3D file states about its subject (Vicon, pyCGM2: ``PROCESSING:Bodymass`` kg,
+    ``PROCESSING:Height`` mm or m): {"mass_kg": …, "height_m": …}, each only when given and > 0."""
+    params = _open(Path(path))["parameters"]
+    proc = params["PROCESSING"] if "PROCESSING" in params else {}
+    out = {}
+    for key, name in (("mass_kg", "Bodymass"), ("height_m", "Height")):
+        try:
+            v = float(_value(proc, name, 0.0))
+        except (TypeError, ValueError):
+            continue
+        if np.isfinite(v) and v > 0:
+            out[key] = v / 1000.0 if key == "height_m" and v > 10 else v
+    return out
+
+
 def _markers(c3d, path: Path, rot: np.ndarray, max_gap_frames: int) -> MarkerData:
     point = c3d["parameters"]["POINT"]
     labels = _labels(point)

@@ -3,8 +3,8 @@
 Schema (every key optional unless marked *required*; paths are relative to the trial file)::
 
     name = "subject01_walk"          # required
-    mass_kg = 72.6                   # required, kg
-    height_m = 1.80                  # m
+    mass_kg = 72.6                   # kg; required unless the C3D states it (PROCESSING:Bodymass)
+    height_m = 1.80                  # m; a C3D's PROCESSING:Height when not given
     sex = "male"                     # "male" (default) or "female" (selects de Leva's tables)
     [markers]
     file = "walk.trc"                # required; .trc or .c3d
@@ -44,12 +44,12 @@ from __future__ import annotations
 import difflib
 import os
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
 from gaitfd.errors import UserError
-from gaitfd.io.c3d import AXIS_MAPS, read_c3d
+from gaitfd.io.c3d import AXIS_MAPS, c3d_subject, read_c3d
 from gaitfd.io.data import ForceData, MarkerData
 from gaitfd.io.external_loads import ForceColumns, load_forces, read_external_loads
 from gaitfd.io.sto import read_sto, read_text_file
@@ -78,7 +78,7 @@ SCHEMA: dict = {
 class TrialSpec:
     """A validated trial file. Paths are absolute; ``None`` means "not given" / "auto".
 
-    mass_kg kg; height_m m or None; sex "male" | "female"; marker_map: the map name or path as
+    mass_kg kg (None: from the C3D, set by :func:`load_trial`); height_m m or None; sex "male" | "female"; marker_map: the map name or path as
     written ("auto" by default), marker_map_path: the map file (None for "auto"); vertical_axis:
     C3D lab up axis ("auto", "z", "y"); forces_file None when
     the forces come from the markers' C3D; exactly one of external_loads / force_columns is set
@@ -89,7 +89,7 @@ class TrialSpec:
 
     path: Path
     name: str
-    mass_kg: float
+    mass_kg: float | None
     height_m: float | None
     sex: str
     markers_file: Path
@@ -123,6 +123,7 @@ class Trial:
     markers: MarkerData
     static: MarkerData | None
     forces: ForceData
+    info: tuple[str, ...] = ()   # what was read from the files instead of the trial file
 
 
 def default_trial_path() -> Path:
@@ -151,16 +152,10 @@ def load_trial_spec(path: str | os.PathLike) -> TrialSpec:
     c.unknown_keys(doc, SCHEMA)
 
     name = c.string(doc, "name", "name", required=True)
-    mass = c.number(doc, "mass_kg", "mass_kg", required=True)
-    if mass <= 0:
-        raise c.err("mass_kg", f"must be > 0, got {mass:g}")
-    if mass > 500:
-        raise c.err("mass_kg", f"{mass:g} kg is not a plausible body mass", "give the mass in kg")
+    mass = c.number(doc, "mass_kg", "mass_kg")
+    _check_mass(c, mass)
     height = c.number(doc, "height_m", "height_m")
-    if height is not None and height <= 0:
-        raise c.err("height_m", f"must be > 0, got {height:g}")
-    if height is not None and height > 3:
-        raise c.err("height_m", f"{height:g} m is not a plausible height", "give the height in metres")
+    _check_height(c, height)
     sex = c.string(doc, "sex", "sex", "male").lower()
     if sex not in ("male", "female"):
         raise c.err("sex", f"must be \"male\" or \"female\", got {doc['sex']!r}")
@@ -205,6 +200,47 @@ def load_trial_spec(path: str | os.PathLike) -> TrialSpec:
         calibration_feet=c.file(cal, "feet", "calibration.feet", suffixes=(".toml",)),
         calibration_weights=c.file(cal, "weights", "calibration.weights", suffixes=(".toml",)),
     )
+
+
+def _check_mass(c: Checker, mass: float | None, source: str = "") -> None:
+    if mass is not None and mass <= 0:
+        raise c.err("mass_kg", f"must be > 0, got {mass:g}{source}")
+    if mass is not None and mass > 500:
+        raise c.err("mass_kg", f"{mass:g} kg{source} is not a plausible body mass", "give the mass in kg")
+
+
+def _check_height(c: Checker, height: float | None, source: str = "") -> None:
+    if height is not None and height <= 0:
+        raise c.err("height_m", f"must be > 0, got {height:g}{source}")
+    if height is not None and not 0.5 <= height <= 3:
+        raise c.err("height_m", f"{height:g} m{source} is not a plausible height", "give the height in metres")
+
+
+def _subject_from_c3d(c: Checker, spec: TrialSpec) -> tuple[TrialSpec, tuple[str, ...]]:
+    """The spec with mass_kg and height_m the trial file leaves out taken from its C3D files
+    (walk, then static), and a line saying so; without a mass anywhere, an error naming mass_kg."""
+    if spec.mass_kg is not None and spec.height_m is not None:
+        return spec, ()
+    c3ds = [f for f in (spec.markers_file, spec.static_file) if f is not None and f.suffix.lower() == ".c3d"]
+    stated: dict[str, tuple[float, str]] = {}
+    for f in c3ds:
+        for k, v in c3d_subject(f).items():
+            stated.setdefault(k, (v, f.name))
+    mass, height, lines = spec.mass_kg, spec.height_m, []
+    if mass is None:
+        if "mass_kg" not in stated:
+            raise c.err("mass_kg", "missing (required" + (": no C3D file of the trial states "
+                                                          "PROCESSING:Bodymass)" if c3ds else ")"),
+                        "give the body mass in kg")
+        mass, src = stated["mass_kg"]
+        _check_mass(c, mass, f" (PROCESSING:Bodymass of {src})")
+        lines.append(f"body mass {mass:g} kg from {src} (PROCESSING:Bodymass)")
+    if height is None and "height_m" in stated:
+        height, src = stated["height_m"]
+        _check_height(c, height, f" (PROCESSING:Height of {src})")
+        lines.append(f"height {height:g} m from {src} (PROCESSING:Height)")
+    spec = replace(spec, mass_kg=float(mass), height_m=None if height is None else float(height))
+    return spec, tuple(lines)
 
 
 def _resolve_map(c: Checker, marker_map: str) -> Path | None:
@@ -294,6 +330,7 @@ def _read_markers(path: Path, spec: TrialSpec, vertical_axis: str) -> MarkerData
 def load_trial(spec: TrialSpec) -> Trial:
     """Read the trial's markers, static pose and ground reactions, and check they fit together."""
     c = Checker(spec.path, SCHEMA)
+    spec, lines = _subject_from_c3d(c, spec)
     if spec.markers_file.suffix.lower() == ".c3d" and spec.forces_file is None:
         markers, forces = read_c3d(spec.markers_file, plate_feet=spec.plate_feet,
                                    vertical_axis=spec.vertical_axis)
@@ -325,4 +362,4 @@ def load_trial(spec: TrialSpec) -> Trial:
     if spec.lowpass_hz >= markers.rate_hz / 2:
         raise c.err("filter.lowpass_hz", f"{spec.lowpass_hz:g} Hz is not below the markers' Nyquist "
                                          f"frequency {markers.rate_hz / 2:g} Hz")
-    return Trial(spec=spec, markers=markers, static=static, forces=forces)
+    return Trial(spec=spec, markers=markers, static=static, forces=forces, info=lines)
