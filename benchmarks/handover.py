@@ -11,8 +11,9 @@ Variants of the development corpus (../shared/data), written into OUT/trials:
   stance, with the stated mass kept;
 - the qualisys C3D with its first plate not zeroed (a constant offset on its vertical channel,
   ≈ 40 N): the reader subtracts the unloaded wrench;
-- the btk C3Ds (walk and static) with Vicon Nexus subject prefixes on the labels ("Subject01:LASI"):
-  the same numbers as the corpus run.
+- the btk C3Ds (walk and static) with Vicon Nexus subject prefixes on the labels ("Subject01:LASI"),
+  and a trial file without mass and height (the C3D states them): the same numbers as the corpus
+  run.
 The corpus trial files name no marker map: every variant also exercises `map = "auto"`.
 Prints the table (Markdown, the `make corpus` layout) and writes OUT/handover.md.
 """
@@ -35,12 +36,15 @@ BTK = "btk_plugingait_3plates_74kg"
 
 
 def _trial_text(corpus_toml: Path, marker_file: Path | None = None, window=None,
-                static_file: Path | None = None) -> str:
-    """The corpus trial file with absolute data paths, other marker files, a [window]."""
+                static_file: Path | None = None, body_from_c3d: bool = False) -> str:
+    """The corpus trial file with absolute data paths, other marker files, a [window]; with
+    ``body_from_c3d`` without mass and height (the C3D states them)."""
     doc = tomllib.loads(corpus_toml.read_text())
-    lines = [f'name = "{doc["name"]}"', f'mass_kg = {doc["mass_kg"]}']
-    if "height_m" in doc:
-        lines.append(f'height_m = {doc["height_m"]}')
+    lines = [f'name = "{doc["name"]}"']
+    if not body_from_c3d:
+        lines.append(f'mass_kg = {doc["mass_kg"]}')
+        if "height_m" in doc:
+            lines.append(f'height_m = {doc["height_m"]}')
     m = doc["markers"]
     lines += ["[markers]", f'file = "{marker_file or (corpus_toml.parent / m["file"]).resolve()}"']
     if "static" in m:
@@ -135,9 +139,9 @@ def main(argv=None) -> int:
         m = tomllib.loads(btk.read_text())["markers"]
         for key in ("file", "static"):
             _prefixed_c3d((btk.parent / m[key]).resolve(), trials_dir / f"btk_prefixed_{key}.c3d")
-        variants.append((f"{BTK} with subject prefixes", btk,
+        variants.append((f"{BTK} with subject prefixes, no mass", btk,
                          dict(marker_file=trials_dir / "btk_prefixed_file.c3d",
-                              static_file=trials_dir / "btk_prefixed_static.c3d")))
+                              static_file=trials_dir / "btk_prefixed_static.c3d", body_from_c3d=True)))
     if not variants:
         print("no corpus data (../shared/data beside the repo): nothing to run", file=sys.stderr)
         return 0
