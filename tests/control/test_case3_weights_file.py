@@ -51,4 +51,9 @@ def test_table3_rows_in_the_paper_order_with_its_numbers():
         ("3", "tuned weights")]
     assert [r["paper_m"] for r in t["rows"]] == [0.1070, None, 0.0382, 0.4818, None]
     assert [r["rmse_m"] for r in t["rows"]] == [0.0138, 0.0137, 0.0083, 0.0124, None]   # failed: null
-    assert t["measure"].startswith("RMS over time and all model points") and "subject01" in t["note"]
+    assert t["measure"].startswith("RMS over time and all model points")
+    assert "this trial's (this trial, overground walk)" in t["note"]
+    s.update(trial="btk", belt_speed_mps=0.0, window={"start_s": 1.142, "end_s": 2.19})
+    assert "(btk, overground walk)" in table3(s)["note"] and "window 1.142–2.190 s" in table3(s)["note"]
+    s.update(trial="subject01_walk", belt_speed_mps=1.36)
+    assert "(subject01_walk, treadmill walk (belt speed 1.36 m/s added to x))" in table3(s)["note"]

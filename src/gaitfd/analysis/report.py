@@ -38,9 +38,10 @@ CAPTIONS = {
            "and simulated.",
     "l_normal_force": "Left foot normal ground reaction force of each case vs the reference "
                       "(paper's Figure 6).",
-    "joint_angles": "Joint angles from gaitfd's planar inverse kinematics vs OpenSim IK; the "
-                    "analysis window is shaded.",
-    "joint_moments": "Joint moments from gaitfd's inverse dynamics vs OpenSim ID.",
+    "joint_angles": "Joint angles from gaitfd's planar inverse kinematics (black: OpenSim IK, where "
+                    "the trial file gives it); the analysis window is shaded.",
+    "joint_moments": "Joint moments from gaitfd's inverse dynamics (black: OpenSim ID, where the "
+                     "trial file gives it).",
     "grf_measured_consistent": "Measured vs motion-consistent ground reactions (the correction "
                                "that removes the base residuals).",
     "feet_boundaries": "Sole splines and their control ordinates in the foot frames (paper's "
