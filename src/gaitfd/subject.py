@@ -17,8 +17,8 @@ from .io.trial import Trial
 from .model import ik
 from .model.landmarks import fill_from_clusters, motion_landmarks, static_landmarks
 from .model.markers import (
-    MarkerMap, check_marker_data, check_up_axis, choose_marker_map, load_marker_map, missing_segments,
-    resolve_marker_map,
+    MarkerMap, check_marker_data, check_up_axis, choose_marker_map, load_marker_map, match_marker_case,
+    missing_segments, resolve_marker_map,
 )
 from .model.scaling import build_subject_model, foot_landmark_locals
 from .model.segments import Model
@@ -251,6 +251,9 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     else:
         mmap = load_marker_map(spec.marker_map_path)
     inputs["marker_map"] = mmap.name if spec.marker_map_path is None else spec.marker_map
+    trial = replace(trial, markers=match_marker_case(mmap, trial.markers),
+                    static=match_marker_case(mmap, trial.static))
+    static = trial.static if trial.static is not None else trial.markers
     info.extend(trial.info)
     inputs["subject"] = {"mass_kg": spec.mass_kg, "height_m": spec.height_m, "from_files": list(trial.info)}
     mmap, map_notes = resolve_marker_map(mmap, static, trial.markers)

@@ -348,3 +348,18 @@ def test_auto_map_without_a_fitting_map_names_the_nearest():
         choose_marker_map(data, data)
     assert e.value.where == "walk.c3d" and "nearest: plug-in-gait cannot place" in e.value.what
     assert "LASI" in e.value.what and "markers.map" in e.value.hint
+
+
+def test_marker_labels_in_another_case_take_the_maps_spelling():
+    """`rasi`/`Lasi` for RASI/LASI: renamed where the exact name is absent and one label matches."""
+    names = pig_markers(lower_only=True)
+    names["rasi"], names["Lasi"] = names.pop("RASI"), names.pop("LASI")
+    data = md(names, name="walk.c3d")
+    mmap, _ = choose_marker_map(data, data)
+    assert mmap.name == "plug-in-gait"
+    from gaitfd.model.markers import match_marker_case
+    fixed = match_marker_case(mmap, data)
+    assert "RASI" in fixed.names and "LASI" in fixed.names and "rasi" not in fixed.names
+    np.testing.assert_array_equal(fixed.marker("RASI"), data.marker("rasi"))
+    both = md({**names, "RASI": names["rasi"]}, name="walk.c3d")   # the exact name wins; rasi stays
+    assert match_marker_case(mmap, both).names.count("RASI") == 1

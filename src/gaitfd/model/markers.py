@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import difflib
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 
@@ -250,6 +250,27 @@ def resolve_marker_map(mmap: MarkerMap, static: MarkerData, motion: MarkerData) 
     return MarkerMap(mmap.name, mmap.source, chosen, segs, {k: (v,) for k, v in chosen.items()}), notes
 
 
+def match_marker_case(mmap: MarkerMap, md: MarkerData | None) -> MarkerData | None:
+    """The data with each marker the map names but the file spells in another case (``lasi`` for
+    ``LASI``) renamed to the map's spelling; only where the exact name is absent and one label
+    matches."""
+    if md is None:
+        return None
+    alternatives = [lm for lms in (mmap.alternatives or {}).values() for lm in lms]
+    wanted = (mmap.required_markers() | mmap.static_markers()
+              | {m for lm in alternatives for m in (*lm.static_names(), *lm.motion_names())}
+              | {m for ms in mmap.segment_markers.values() for m in ms})
+    names, rename = list(md.names), {}
+    for w in wanted - set(names):
+        hits = [n for n in names if n.lower() == w.lower() and n not in wanted]
+        if len(hits) == 1 and hits[0] not in rename:
+            rename[hits[0]] = w
+    if not rename:
+        return md
+    return replace(md, names=tuple(rename.get(n, n) for n in names),
+                   filled=tuple((rename.get(n, n), msg) for n, msg in md.filled))
+
+
 def _nearest_alternative(options, static: MarkerData, motion: MarkerData) -> str:
     """What the alternative the data come nearest to lacks (the most of its markers present)."""
     def present(lm):
@@ -258,7 +279,7 @@ def _nearest_alternative(options, static: MarkerData, motion: MarkerData) -> str
     return _unusable(max(options, key=present), static, motion)
 
 
-def choose_marker_map(static: MarkerData, motion: MarkerData) -> tuple[MarkerMap, str]:
+def choose_marker_map(static0: MarkerData, motion0: MarkerData) -> tuple[MarkerMap, str]:
     """The shipped map that fits the data (``map = "auto"``): of those whose trunk and leg landmarks
     (``REQUIRED``) can all be placed, the one that places the most landmarks and segment markers
     (ties: the first by name). Returns (map, a note saying which); a ``UserError`` when none fits,
@@ -266,6 +287,7 @@ def choose_marker_map(static: MarkerData, motion: MarkerData) -> tuple[MarkerMap
     best, lacks = None, []
     for name in shipped_maps():
         mmap = load_marker_map(name)
+        static, motion = match_marker_case(mmap, static0), match_marker_case(mmap, motion0)
         alts = mmap.alternatives or {k: (v,) for k, v in mmap.landmarks.items()}
         usable = {k for k, opts in alts.items() if any(not _unusable(lm, static, motion) for lm in opts)}
         missing = [k for k in REQUIRED if k in alts and k not in usable]
@@ -280,7 +302,7 @@ def choose_marker_map(static: MarkerData, motion: MarkerData) -> tuple[MarkerMap
             best = (score, mmap)
     if best is None:
         lacks.sort(key=lambda x: x[0])
-        raise UserError(file_label(motion), f"no shipped marker map fits its markers; nearest: {lacks[0][1]}"
+        raise UserError(file_label(motion0), f"no shipped marker map fits its markers; nearest: {lacks[0][1]}"
                         + "; also tried: " + ", ".join(text.split(" ", 1)[0] for _, text in lacks[1:]),
                         "write a marker map for this marker set (README: Marker maps) and give it "
                         "as markers.map in the trial file")
