@@ -258,7 +258,7 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     inputs["subject"] = {"mass_kg": spec.mass_kg, "height_m": spec.height_m, "from_files": list(trial.info)}
     mmap, map_notes = resolve_marker_map(mmap, static, trial.markers)
     notes.extend(map_notes)
-    check_marker_data(mmap, trial.static if trial.static is not None else trial.markers, trial.markers)
+    check_marker_data(mmap, static, trial.markers)
     for md in (trial.markers, trial.static):
         if md is not None:
             check_up_axis(mmap, md)

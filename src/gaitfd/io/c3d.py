@@ -17,8 +17,8 @@ overground walks over several plates, whose wrenches are added and whose CoP is 
 plates' mean surface height). Without ``plate_feet`` the plates are returned unassigned
 (``ForceData.plates``): :mod:`gaitfd.prep.plates` gives each plate contact to the foot standing on it.
 
-A marker is missing where its residual is negative or it sits at exactly (0, 0, 0), as some
-writers store a missing marker. Time starts at 0 at the first stored frame, for markers and
+A marker is missing where its residual is negative, or at exactly (0, 0, 0) (the gap filler's
+rule, :func:`gaitfd.io.trc.fill_marker_gaps`). Time starts at 0 at the first stored frame, for markers and
 analog data alike.
 """
 
@@ -90,18 +90,20 @@ def _open(path: Path):
                         "give the ground reactions as an OpenSim .mot file in [forces] file") from None
 
 
+def _plate_normal(corners: np.ndarray) -> np.ndarray:
+    """Unit normal (3,) of a plate's surface from its corners (4, 3), in their frame (0 if degenerate)."""
+    normal = np.cross(corners[0] - corners[1], corners[0] - corners[3])
+    return normal / (np.linalg.norm(normal) or 1.0)
+
+
 def plates_vertical_axis(c3d, path: Path) -> str:
     """The lab's up axis, "z" or "y": the one the force plates' surfaces face ("z" without plates)."""
     fp = c3d["parameters"]["FORCE_PLATFORM"] if "FORCE_PLATFORM" in c3d["parameters"] else {}
     corners = np.asarray(fp["CORNERS"]["value"], dtype=float) if "CORNERS" in fp else np.empty(0)
     if corners.ndim != 3 or corners.shape[:2] != (3, 4) or not corners.shape[2]:
         return "z"
-    axes = []
-    for k in range(corners.shape[2]):
-        c = corners[:, :, k].T
-        normal = np.abs(np.cross(c[0] - c[1], c[0] - c[3]))
-        if normal.max() > 0:
-            axes.append(int(np.argmax(normal)))
+    normals = [np.abs(_plate_normal(corners[:, :, k].T)) for k in range(corners.shape[2])]
+    axes = [int(np.argmax(n)) for n in normals if n.max() > 0]
     if not axes:
         return "z"
     if len(set(axes)) > 1 or axes[0] == 0:
@@ -110,10 +112,9 @@ def plates_vertical_axis(c3d, path: Path) -> str:
     return "y" if axes[0] == 1 else "z"
 
 
-def c3d_subject(path: str | os.PathLike) -> dict[str, float]:
+def _stated_subject(params: Mapping) -> dict[str, float]:
     """What a C3D file states about its subject (Vicon, pyCGM2: ``PROCESSING:Bodymass`` kg,
     ``PROCESSING:Height`` mm or m): {"mass_kg": …, "height_m": …}, each only when given and > 0."""
-    params = _open(Path(path))["parameters"]
     proc = params["PROCESSING"] if "PROCESSING" in params else {}
     out = {}
     for key, name in (("mass_kg", "Bodymass"), ("height_m", "Height")):
@@ -149,7 +150,6 @@ def _markers(c3d, path: Path, rot: np.ndarray, max_gap_frames: int) -> MarkerDat
     residuals = np.asarray(c3d["data"]["meta_points"]["residuals"], dtype=float)
     if residuals.size:
         xyz[residuals[0][keep].T < 0] = np.nan
-    xyz[np.all(xyz == 0.0, axis=-1)] = np.nan  # some writers store a missing marker as (0, 0, 0)
     n = xyz.shape[0]
     if n == 0:
         raise UserError(path, "no frames")
@@ -157,7 +157,8 @@ def _markers(c3d, path: Path, rot: np.ndarray, max_gap_frames: int) -> MarkerDat
     filled: list = []
     xyz = fill_marker_gaps(time, names, xyz * scale, where=path, max_gap_frames=max_gap_frames, report=filled)
     xyz = xyz @ rot.T
-    return MarkerData(time=time, names=tuple(names), xyz=xyz, rate_hz=rate, source=path, filled=tuple(filled))
+    return MarkerData(time=time, names=tuple(names), xyz=xyz, rate_hz=rate, source=path, filled=tuple(filled),
+                      stated=_stated_subject(c3d["parameters"]))
 
 
 def _plate_map(plate_feet, n_plates: int, path: Path) -> dict[str, list[int]]:
@@ -189,8 +190,7 @@ def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: 
         raise UserError(path, f"force platform {k}: unknown force unit {pf['unit_force']!r}", "expected N")
     pscale = length_scale(str(pf["unit_position"]), path, key=f"force platform {k} position unit")
     corners = np.asarray(pf["corners"], dtype=float).T * pscale  # (4, 3) lab
-    normal = np.cross(corners[0] - corners[1], corners[0] - corners[3])
-    normal = rot @ (normal / (np.linalg.norm(normal) or 1.0))
+    normal = rot @ _plate_normal(corners)
     if abs(normal[1]) < 0.9:
         raise UserError(path, f"force platform {k} is not horizontal in the chosen frame",
                         "wrong vertical_axis? C3D labs are usually z up (vertical_axis = \"z\")")
@@ -260,8 +260,7 @@ def combine_wrenches(parts, unloaded_n: float) -> FootWrench:
         return FootWrench(force=f, point=p, torque=t)
     force = sum(f for f, _, _, _ in parts)
     moment = sum(np.cross(p, f) + t for f, p, t, _ in parts)  # about the origin
-    centre = np.mean([c for _, _, _, c in parts], axis=0)
-    centre[1] = float(np.mean([c[1] for _, _, _, c in parts]))
+    centre = np.mean([c for _, _, _, c in parts], axis=0)  # its y: the mean surface height
     point, torque = cop_on_surface(force, moment, centre, unloaded_n)
     return FootWrench(force=force, point=point, torque=torque)
 

@@ -37,7 +37,8 @@ class MarkerData:
     """Marker trajectories.
 
     time (n,) s; names (nm,); xyz (n, nm, 3) m, NaN where a marker is missing; rate_hz; source file;
-    filled: (marker, message) for each marker whose short gaps the reader filled.
+    filled: (marker, message) for each marker whose short gaps the reader filled; stated: what the
+    file says about its subject ("mass_kg", "height_m": a C3D's PROCESSING Bodymass and Height).
     """
 
     time: np.ndarray
@@ -46,6 +47,7 @@ class MarkerData:
     rate_hz: float
     source: Path | None = None
     filled: tuple[tuple[str, str], ...] = ()
+    stated: dict[str, float] = field(default_factory=dict)
 
     def index(self, name: str) -> int:
         return self.names.index(name)

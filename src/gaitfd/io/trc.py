@@ -190,7 +190,6 @@ def read_trc(path: str | os.PathLike, *, max_gap_frames: int = MAX_GAP_FRAMES) -
         rate = file_rate
     frames = np.arange(1, time.size + 1)
     filled: list = []
-    xyz[np.all(xyz == 0.0, axis=-1)] = np.nan  # some exporters write a missing marker as (0, 0, 0)
     xyz = fill_marker_gaps(time, names, xyz * scale, where=path, frames=frames,
                            max_gap_frames=max_gap_frames, report=filled)
     return MarkerData(time=time, names=tuple(names), xyz=xyz, rate_hz=float(rate), source=path,
@@ -209,7 +208,8 @@ def fill_marker_gaps(time: np.ndarray, names: Sequence[str], xyz: np.ndarray, *,
                      max_gap_frames: int = MAX_GAP_FRAMES, report: list | None = None) -> np.ndarray:
     """Fill short marker gaps by a cubic spline over time; returns a new (n, nm, 3) array.
 
-    A frame is missing for a marker when any of its coordinates is NaN. Gaps of at most
+    A frame is missing for a marker when any of its coordinates is NaN, or all three are exactly 0
+    (how some writers store a gap). Gaps of at most
     ``max_gap_frames`` frames are filled (edge gaps are extrapolated) with one ``warnings.warn``
     per marker naming the frames; longer gaps stay NaN (only the markers a marker map uses
     matter: :mod:`gaitfd.model.markers` fills them from their cluster or names them). A marker
@@ -218,6 +218,7 @@ def fill_marker_gaps(time: np.ndarray, names: Sequence[str], xyz: np.ndarray, *,
     (marker, message) instead of warned (the readers: only the markers a map uses are worth a word).
     """
     xyz = np.array(xyz, dtype=float, copy=True)
+    xyz[np.all(xyz == 0.0, axis=-1)] = np.nan
     frames = np.arange(1, time.size + 1) if frames is None else np.asarray(frames)
     for j, name in enumerate(names):
         missing = np.isnan(xyz[:, j, :]).any(axis=1)

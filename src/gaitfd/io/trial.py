@@ -49,7 +49,7 @@ from importlib import resources
 from pathlib import Path
 
 from gaitfd.errors import UserError
-from gaitfd.io.c3d import AXIS_MAPS, c3d_subject, read_c3d
+from gaitfd.io.c3d import AXIS_MAPS, read_c3d
 from gaitfd.io.data import ForceData, MarkerData
 from gaitfd.io.external_loads import ForceColumns, load_forces, read_external_loads
 from gaitfd.io.sto import read_sto, read_text_file
@@ -78,11 +78,11 @@ SCHEMA: dict = {
 class TrialSpec:
     """A validated trial file. Paths are absolute; ``None`` means "not given" / "auto".
 
-    mass_kg kg (None: from the C3D, set by :func:`load_trial`); height_m m or None; sex "male" | "female"; marker_map: the map name or path as
-    written ("auto" by default), marker_map_path: the map file (None for "auto"); vertical_axis:
-    C3D lab up axis ("auto", "z", "y"); forces_file None when
-    the forces come from the markers' C3D; exactly one of external_loads / force_columns is set
-    for .mot/.sto forces; plate_feet: 0-based plates per foot (C3D) or None (default order r, l);
+    mass_kg kg (None: from the C3D, set by :func:`load_trial`); height_m m or None; sex "male" |
+    "female"; marker_map: the map name or path as written ("auto" by default), marker_map_path:
+    the map file (None for "auto"); vertical_axis: C3D lab up axis ("auto", "z", "y");
+    forces_file None when the forces come from the markers' C3D; exactly one of external_loads /
+    force_columns is set for .mot/.sto forces; plate_feet: 0-based plates per foot (C3D) or None (default order r, l);
     treadmill_speed_mps None = auto, 0 = overground; window_start_s / window_end_s s or None =
     auto; lowpass_hz Hz.
     """
@@ -203,29 +203,36 @@ def load_trial_spec(path: str | os.PathLike) -> TrialSpec:
 
 
 def _check_mass(c: Checker, mass: float | None, source: str = "") -> None:
-    if mass is not None and mass <= 0:
+    if mass is None:
+        return
+    if mass <= 0:
         raise c.err("mass_kg", f"must be > 0, got {mass:g}{source}")
-    if mass is not None and mass > 500:
+    if mass > 500:
         raise c.err("mass_kg", f"{mass:g} kg{source} is not a plausible body mass", "give the mass in kg")
 
 
 def _check_height(c: Checker, height: float | None, source: str = "") -> None:
-    if height is not None and height <= 0:
+    if height is None:
+        return
+    if height <= 0:
         raise c.err("height_m", f"must be > 0, got {height:g}{source}")
-    if height is not None and not 0.5 <= height <= 3:
+    if not 0.5 <= height <= 3:
         raise c.err("height_m", f"{height:g} m{source} is not a plausible height", "give the height in metres")
 
 
-def _subject_from_c3d(c: Checker, spec: TrialSpec) -> tuple[TrialSpec, tuple[str, ...]]:
-    """The spec with mass_kg and height_m the trial file leaves out taken from its C3D files
-    (walk, then static), and a line saying so; without a mass anywhere, an error naming mass_kg."""
+def _subject_from_c3d(c: Checker, spec: TrialSpec,
+                      files: list[MarkerData | None]) -> tuple[TrialSpec, tuple[str, ...]]:
+    """The spec with mass_kg and height_m the trial file leaves out taken from what its marker
+    ``files`` state (C3D ``PROCESSING``; walk, then static), and a line saying so; without a mass
+    anywhere, an error naming mass_kg."""
     if spec.mass_kg is not None and spec.height_m is not None:
         return spec, ()
-    c3ds = [f for f in (spec.markers_file, spec.static_file) if f is not None and f.suffix.lower() == ".c3d"]
+    c3ds = [md for md in files if md is not None and md.source is not None
+            and Path(md.source).suffix.lower() == ".c3d"]
     stated: dict[str, tuple[float, str]] = {}
-    for f in c3ds:
-        for k, v in c3d_subject(f).items():
-            stated.setdefault(k, (v, f.name))
+    for md in c3ds:
+        for k, v in md.stated.items():
+            stated.setdefault(k, (v, Path(md.source).name))
     mass, height, lines = spec.mass_kg, spec.height_m, []
     if mass is None:
         if "mass_kg" not in stated:
@@ -330,7 +337,6 @@ def _read_markers(path: Path, spec: TrialSpec, vertical_axis: str) -> MarkerData
 def load_trial(spec: TrialSpec) -> Trial:
     """Read the trial's markers, static pose and ground reactions, and check they fit together."""
     c = Checker(spec.path, SCHEMA)
-    spec, lines = _subject_from_c3d(c, spec)
     if spec.markers_file.suffix.lower() == ".c3d" and spec.forces_file is None:
         markers, forces = read_c3d(spec.markers_file, plate_feet=spec.plate_feet,
                                    vertical_axis=spec.vertical_axis)
@@ -345,6 +351,7 @@ def load_trial(spec: TrialSpec) -> Trial:
             forces = load_forces(spec.forces_file, columns)
     axis = forces.vertical_axis or spec.vertical_axis  # a static trial often has no plates: the walk's axis
     static = _read_markers(spec.static_file, spec, axis) if spec.static_file is not None else None
+    spec, lines = _subject_from_c3d(c, spec, [markers, static])
     for ref in (spec.reference_ik, spec.reference_id):  # read at the end of a run: check them now
         if ref is not None:
             read_sto(ref)

@@ -256,9 +256,8 @@ def match_marker_case(mmap: MarkerMap, md: MarkerData | None) -> MarkerData | No
     matches."""
     if md is None:
         return None
-    alternatives = [lm for lms in (mmap.alternatives or {}).values() for lm in lms]
-    wanted = (mmap.required_markers() | mmap.static_markers()
-              | {m for lm in alternatives for m in (*lm.static_names(), *lm.motion_names())}
+    alts = mmap.alternatives or {k: (v,) for k, v in mmap.landmarks.items()}
+    wanted = ({m for lms in alts.values() for lm in lms for m in (*lm.static_names(), *lm.motion_names())}
               | {m for ms in mmap.segment_markers.values() for m in ms})
     names, rename = list(md.names), {}
     for w in wanted - set(names):

@@ -95,7 +95,8 @@ def choose_window(time: np.ndarray, down: dict[str, np.ndarray], loaded: dict[st
     contact (n,); ``loaded[foot]`` the plates show the foot loaded (n,); ``known`` (n,) force data
     exist for every foot; ``force_hs`` the plates' heel strikes; [t_lo, t_hi] the span where both
     markers and forces exist."""
-    bad = ~known | (time < t_lo) | (time > t_hi)
+    outside = ~known | (time < t_lo) | (time > t_hi)
+    bad = outside.copy()
     for f in FEET:
         for a, b in true_runs(down[f]):
             core = (time >= time[a] + edge_s) & (time <= time[b - 1] - edge_s)
@@ -129,7 +130,7 @@ def choose_window(time: np.ndarray, down: dict[str, np.ndarray], loaded: dict[st
                                     "strike) in which every foot on the ground has measured force", "", info,
                             best)
     if best is None:
-        strict = ~known | (time < t_lo) | (time > t_hi)
+        strict = outside.copy()
         for f in FEET:
             strict |= down[f] & ~loaded[f]
         runs = [(float(time[a]), float(time[b - 1])) for a, b in true_runs(~strict)]

@@ -15,11 +15,11 @@ from ..subject import Subject
 from .files import JOINTS
 
 
-# OpenSim gait10dof18musc coordinate names for the reference comparison (our name → theirs)
 #: % body weight: a base residual of inverse dynamics above this (RMS over the window) means the
 #: measured forces do not carry the captured motion (the corpus: 3–9 %).
 RESIDUAL_WARN_PCT_BW = 15.0
 
+# OpenSim gait10dof18musc coordinate names for the reference comparison (our name → theirs)
 OPENSIM_NAMES = {
     "r_hip": "hip_flexion_r", "r_knee": "knee_angle_r", "r_ankle": "ankle_angle_r",
     "l_hip": "hip_flexion_l", "l_knee": "knee_angle_l", "l_ankle": "ankle_angle_l",
