@@ -75,16 +75,22 @@ def _turned_c3d(src: Path, dst: Path, deg: float, shift_mm=(1234.0, -567.0, 0.0)
     c.write(str(dst))
 
 
-def _one_plate_c3d(src: Path, dst: Path, emptied: int = 0) -> None:
-    """The C3D with force plate ``emptied``'s analog channels set to zero."""
+def _plate_channels_c3d(src: Path, dst: Path, plate: int, edit, rows=slice(None)) -> None:
+    """The C3D with force plate ``plate``'s analog channels (its FORCE_PLATFORM:CHANNEL ``rows``;
+    row 2 is Fz) replaced by ``edit(values)`` (channels, samples)."""
     import ezc3d
 
     c = ezc3d.c3d(str(src))
-    channels = np.asarray(c["parameters"]["FORCE_PLATFORM"]["CHANNEL"]["value"])[:, emptied] - 1
+    channels = np.atleast_1d(np.asarray(c["parameters"]["FORCE_PLATFORM"]["CHANNEL"]["value"])[rows, plate]) - 1
     analogs = c["data"]["analogs"]
-    analogs[0, channels, :] = 0.0
+    analogs[0, channels, :] = edit(analogs[0, channels, :])
     c["data"]["analogs"] = analogs
     c.write(str(dst))
+
+
+def _one_plate_c3d(src: Path, dst: Path, emptied: int = 0) -> None:
+    """The C3D with force plate ``emptied``'s analog channels set to zero."""
+    _plate_channels_c3d(src, dst, emptied, np.zeros_like)
 
 
 def _prefixed_c3d(src: Path, dst: Path, prefix: str = "Subject01:") -> None:
@@ -100,14 +106,7 @@ def _prefixed_c3d(src: Path, dst: Path, prefix: str = "Subject01:") -> None:
 def _not_zeroed_c3d(src: Path, dst: Path, plate: int = 0, fraction: float = 0.05) -> None:
     """The C3D with a constant offset on force plate ``plate``'s vertical-force channel (``fraction``
     of its largest reading): a plate not zeroed before the capture."""
-    import ezc3d
-
-    c = ezc3d.c3d(str(src))
-    fz = int(np.asarray(c["parameters"]["FORCE_PLATFORM"]["CHANNEL"]["value"])[2, plate]) - 1
-    analogs = c["data"]["analogs"]
-    analogs[0, fz, :] += fraction * np.abs(analogs[0, fz, :]).max()
-    c["data"]["analogs"] = analogs
-    c.write(str(dst))
+    _plate_channels_c3d(src, dst, plate, lambda v: v + fraction * np.abs(v).max(), rows=[2])
 
 
 def main(argv=None) -> int:
