@@ -77,3 +77,27 @@ def test_a_foot_rolling_about_its_centre_of_pressure_does_not_slip_and_a_sliding
     slide[0] = 0.05                                                 # the whole body slides at 5 cm/s
     s = stance_slip(model, t, Z, np.tile(slide, (n, 1)), W)
     assert s["r"][0] == pytest.approx(0.05 * (t[-1] - t[0] + 1e-3), rel=0.02) and s["l"] == []
+
+
+def test_the_replay_stops_where_the_plates_forces_stop_being_known():
+    # both feet on one plate from 1.5 s (kineticstoolkit's trial): the right force is unknown there,
+    # zero-filled in the inverse stage; its drop is no toe-off
+    from types import SimpleNamespace
+
+    from gaitfd.analysis.contact_timing import replay_inputs
+
+    t_f = np.arange(0.0, 2.0, 2.5e-3)
+    zero = np.zeros_like(t_f)
+    measured = {"r": np.column_stack([zero, _box(t_f, 0.3, 1.5, 800.0), zero, zero]),
+                "l": np.column_stack([zero, _box(t_f, 0.1, 0.6, 800.0), zero, zero])}
+    subject = SimpleNamespace(window=(0.3, 1.5), time=t_f, reference=lambda t: (np.zeros((t.size, 14)),) * 3,
+                              forces=SimpleNamespace(valid_start_s=0.0, valid_end_s=1.5))
+    t, _, _, meas, window = replay_inputs(subject, t_f, measured)
+    assert t[0] == pytest.approx(0.2) and t[-1] <= 1.5 + 1e-12
+    model = np.column_stack([_box(t, 0.3, 1.7, 800.0), meas[:, 1]])   # the right foot stays on the ground
+    rep = contact_timing(t, model, meas, BW, window)
+    assert rep["holds"] and rep["r"]["toe_off_error_s"] == []
+    subject.forces.valid_end_s = 2.0                                  # were the zeros measured:
+    t, _, _, meas, window = replay_inputs(subject, t_f, measured)
+    rep = contact_timing(t, np.column_stack([_box(t, 0.3, 1.7, 800.0), meas[:, 1]]), meas, BW, window)
+    assert not rep["holds"] and rep["r"]["toe_off_error_s"] == [None]  # ... a toe-off the model misses

@@ -77,7 +77,7 @@ def test_floating_soles_are_brought_down_to_the_plates_forces(problem):
 
 def test_replayed_contact_timing_beyond_tolerance_costs(problem, subject_inverse):
     from gaitfd.analysis.contact_timing import replay_inputs, replay_timing
-    from gaitfd.calibrate.feet_loop import REPLAY_FREE_S, REPLAY_SCALE_S
+    from gaitfd.calibrate.feet_loop import REPLAY_EVENT_COST, REPLAY_FREE_S, REPLAY_IMPULSE_BWS, REPLAY_SCALE_S
     from gaitfd.contact.feet_toml import read_feet_toml
     from gaitfd.io.trial import default_trial_path
 
@@ -97,6 +97,35 @@ def test_replayed_contact_timing_beyond_tolerance_costs(problem, subject_inverse
 
     assert obj.replay_excess_s(low) == pytest.approx(excess(low), abs=1e-12)
     assert obj.replay_excess_s(low) > obj.replay_excess_s(x0) + 0.005
+    excess_s, bad, impulse = obj.replay_check(low)
     plain = np.mean([obj.cost(m) for m in obj.metrics_all(low)])
-    assert obj(low) == pytest.approx(plain + obj.replay_excess_s(low) / REPLAY_SCALE_S)
-    assert LoopFeetObjective(model, start, [ref], [meas]).replay_excess_s(low) == 0.0
+    assert obj(low) == pytest.approx(plain + excess_s / REPLAY_SCALE_S + REPLAY_EVENT_COST * bad
+                                     + impulse / REPLAY_IMPULSE_BWS)
+    assert LoopFeetObjective(model, start, [ref], [meas]).replay_check(low) == (0.0, 0, 0.0)
+
+
+def test_a_replayed_contact_the_plates_do_not_have_costs(problem, subject_inverse):
+    from gaitfd.analysis.contact_timing import replay_inputs, replay_normal_forces
+    from gaitfd.calibrate.feet_loop import REPLAY_EVENT_COST, REPLAY_IMPULSE_BWS
+    from gaitfd.contact.feet_toml import read_feet_toml
+    from gaitfd.io.trial import default_trial_path
+
+    subject, inv = subject_inverse
+    model, ref, meas = problem
+    window = (float(ref.t[0]), float(ref.t[-1]))
+    start = read_feet_toml(default_trial_path().parent / "feet.toml")
+    t, z, zd, fy, w = replay_inputs(subject, inv.time, inv.measured, window)
+    x0 = bounds(start)[0]
+    clean = LoopFeetObjective(model, start, [ref], [meas], replay=(t, z, zd, fy, w))
+    assert clean.replay_check(x0)[1] == 0           # the shipped soles meet the plates' contacts
+    gap = fy.copy()
+    mid = (t > 0.75) & (t < 0.8)
+    gap[mid, 0] = 0.0                               # the right plate "reads zero" for 50 ms mid-stance
+    obj = LoopFeetObjective(model, start, [ref], [meas], replay=(t, z, zd, gap, w))
+    (e0, b0, i0), (e1, b1, i1) = clean.replay_check(x0), obj.replay_check(x0)
+    assert b1 == 2 and e1 == e0                     # a toe-off and a heel strike the soles do not have
+    carried = replay_normal_forces(model, start, z[mid], zd[mid])[:, 0].sum() * 1e-3 / clean.bw
+    assert carried > 0.02 and i1 - i0 == pytest.approx(carried, rel=1e-6)   # BW·s the soles carry in the gap
+    m = obj.metrics_all(x0)
+    assert obj.total(m, (e1, b1, i1)) - clean.total(m, (e0, b0, i0)) == pytest.approx(
+        2 * REPLAY_EVENT_COST + carried / REPLAY_IMPULSE_BWS)

@@ -108,10 +108,13 @@ MARGIN_S = 0.1  # the replay runs this far beyond the window on both sides (wher
 def replay_inputs(subject, t_force, measured: dict, window=None, h: float = 1e-3) -> tuple:
     """(t, z, zd, measured normal forces (n, 2), window) for :func:`contact_timing` along the
     captured motion (``subject.reference``, step h s) over ``window`` (default the subject's) with
-    MARGIN_S either side where both the motion and the wrenches {foot: (m, 4)} at t_force are known."""
+    MARGIN_S either side where both the motion and the wrenches {foot: (m, 4)} at t_force are known
+    (inside the forces' valid span: beyond it, e.g. once both feet share a plate, a foot's force
+    is unknown, not zero, and its fall there is no toe-off)."""
     window = subject.window if window is None else window
-    a = max(window[0] - MARGIN_S, float(t_force[0]), float(subject.time[0]))
-    b = min(window[1] + MARGIN_S, float(t_force[-1]), float(subject.time[-1]))
+    fv = subject.forces
+    a = max(window[0] - MARGIN_S, float(t_force[0]), float(subject.time[0]), float(fv.valid_start_s))
+    b = min(window[1] + MARGIN_S, float(t_force[-1]), float(subject.time[-1]), float(fv.valid_end_s))
     t = np.arange(a, b + 0.5 * h, h)
     t = t[t <= b]
     z, zd, _ = subject.reference(t)

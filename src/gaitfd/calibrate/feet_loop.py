@@ -23,7 +23,11 @@ FAIL_BASE + FAIL_SLOPE × the fraction of the window left. Once per candidate it
 Σ max(0, |e| − REPLAY_FREE_S) / REPLAY_SCALE_S over the contact events e of its soles along the
 captured motion (the ``contact_timing`` of summary.json, whose target is ±20 ms: scored on the
 simulation alone, a heel moved so that the simulated foot lands on time landed 57 ms late in the
-replay). Design variables (CMA-ES, pycma): the 20
+replay), REPLAY_EVENT_COST per replayed contact event missed or added (a swing foot that
+scuffs the ground in the replay, or a stance foot that lifts off mid-stance) and the replayed
+normal impulse carried while the plates read zero per REPLAY_IMPULSE_BWS body-weight seconds (the
+count is a plateau CMA-ES cannot descend; the impulse is a slope). Design variables
+(CMA-ES, pycma): the 20
 ordinate offsets from the start soles (mm, within [−LOWER_MM, +UPPER_MM]), log k_h/k_h0 and
 log a_h/a_h0 (within ±ln 3), μ (within MU_RANGE), and with toes their angles (within
 ±TOE_ANGLE_RANGE × TOE_ANGLE_SCALE rad of the start's). Deterministic: same seed, same feet.
@@ -58,6 +62,8 @@ RMSE_CAP_M, CAP_SLOPE = 0.01, 5.0   # m; extra cost per cm of RMSE beyond the ca
 EVENT_COST = 0.5             # per contact event missed or added (a foot that scuffs in swing: 2)
 REPLAY_FREE_S = 0.015        # replayed events this close to the plates' cost nothing ...
 REPLAY_SCALE_S = 0.005       # ... and each 5 ms further costs 1 (the target is ±20 ms)
+REPLAY_EVENT_COST = 1.0      # per replayed contact event missed or added (a swing foot scuffing: 2) ...
+REPLAY_IMPULSE_BWS = 0.005   # ... and each 5 ms of body weight carried while the plate reads zero: 1
 N_X = 2 * N_KNOTS + 3        # + 2 toe angles when the start feet have toes
 TOE_ANGLE_SCALE = 0.1        # rad of toe angle per unit of x
 TOE_ANGLE_RANGE = 2.5        # ± this many units (± 0.25 rad) from the start's
@@ -145,31 +151,43 @@ class LoopFeetObjective:
                 + m["timing_mean_abs_s"] / TOLERANCE_S + EVENT_COST * m["timing_bad_events"]
                 + (m["stance_slip_m"] / SLIP_SCALE if self.charges_slip else 0.0))
 
-    def replay_excess_s(self, x) -> float:
-        """Σ over the replayed contact events of max(0, |timing error| − REPLAY_FREE_S), s: the
-        candidate soles along the captured motion (``replay``: the output of
-        ``gaitfd.analysis.contact_timing.replay_inputs``; None: 0)."""
+    def replay_check(self, x) -> tuple[float, int, float]:
+        """(Σ over the replayed contact events of max(0, |timing error| − REPLAY_FREE_S) in s, the
+        number of replayed contact events missed or added, the replayed normal impulse while the
+        plates read zero in body-weight seconds): the candidate soles along the captured motion
+        (``replay``: the output of ``gaitfd.analysis.contact_timing.replay_inputs``; None: zeros)."""
         if self.replay is None:
-            return 0.0
+            return 0.0, 0, 0.0
         t, z, zd, meas, window = self.replay
-        ct = contact_timing(t, replay_normal_forces(self.model, feet_from_x(self.start, x), z, zd), meas,
-                            self.bw, window)
-        return float(sum(max(0.0, abs(e) - REPLAY_FREE_S) for f in ("r", "l")
-                         for e in ct[f]["heel_strike_error_s"] + ct[f]["toe_off_error_s"] if e is not None))
+        fn = replay_normal_forces(self.model, feet_from_x(self.start, x), z, zd)
+        ct = contact_timing(t, fn, meas, self.bw, window)
+        excess = sum(max(0.0, abs(e) - REPLAY_FREE_S) for f in ("r", "l")
+                     for e in ct[f]["heel_strike_error_s"] + ct[f]["toe_off_error_s"] if e is not None)
+        bad = int(sum(ct[f]["missed_events"] + ct[f]["extra_events"] for f in ("r", "l")))
+        unloaded = ((t >= window[0]) & (t <= window[1]))[:, None] & (meas <= ct["threshold_N"])
+        impulse = float(np.sum(np.where(unloaded, fn, 0.0) * np.gradient(t)[:, None])) / self.bw
+        return float(excess), bad, impulse
 
-    def total(self, metrics: list[dict], replay_excess_s: float) -> float:
-        """The objective from every window's :meth:`metrics` and the :meth:`replay_excess_s`."""
-        return float(np.mean([self.cost(m) for m in metrics])) + replay_excess_s / REPLAY_SCALE_S
+    def replay_excess_s(self, x) -> float:
+        """The timing part of :meth:`replay_check` (s)."""
+        return self.replay_check(x)[0]
+
+    def total(self, metrics: list[dict], replay: tuple[float, int, float]) -> float:
+        """The objective from every window's :meth:`metrics` and the :meth:`replay_check`."""
+        excess_s, bad, impulse_bws = replay
+        return (float(np.mean([self.cost(m) for m in metrics])) + excess_s / REPLAY_SCALE_S
+                + REPLAY_EVENT_COST * bad + impulse_bws / REPLAY_IMPULSE_BWS)
 
     def __call__(self, x) -> float:
-        return self.total(self.metrics_all(x), self.replay_excess_s(x))
+        return self.total(self.metrics_all(x), self.replay_check(x))
 
     def fingerprint(self) -> str:
         h = np.concatenate([np.r_[r.t[[0, -1]], r.z[0], r.z[-1]] for r in self.refs]
                            + [self.start.r.y, self.start.l.y, self.start.params.as_array(),
                               [getattr(s, k) for s in (self.start.r, self.start.l) for k in TOE_KEYS]]
                            + ([self.weights] if self.weights is not None else []))
-        tag = "" if self.replay is None else f":replay{self.replay[0][0]:.4f}-{self.replay[0][-1]:.4f}"
+        tag = "" if self.replay is None else (f":replay{self.replay[0][0]:.4f}-{self.replay[0][-1]:.4f}"
+                                              f":events{REPLAY_EVENT_COST:g}:{REPLAY_IMPULSE_BWS:g}")
         return f"feetloop:{self.model.total_mass:.6f}{tag}:{np.round(h, 9).tobytes().hex()[:64]}"
 
 
@@ -190,6 +208,10 @@ class LoopFeetCalibration:
     optimize: OptimizeResult
     start_replay_excess_s: float = 0.0
     replay_excess_s: float = 0.0
+    start_replay_bad_events: int = 0
+    replay_bad_events: int = 0
+    start_replay_unloaded_impulse_bws: float = 0.0
+    replay_unloaded_impulse_bws: float = 0.0
 
     def summary(self) -> dict:
         p = self.feet.params
@@ -197,9 +219,14 @@ class LoopFeetCalibration:
                 "objective_terms": "RMSE / 1 cm + 5 × (RMSE − 1 cm) / 1 cm beyond 1 cm + vertical GRF RMSE / 5 % BW + horizontal GRF RMSE / 5 % BW + mean |contact timing error| / 20 ms + 0.5 per missed or extra contact event"
                 + (" + mean stance slip / 5 mm" if p.stiction_m > 0 else "") + ", per window"
                 + f"; + Σ max(0, |replayed contact timing error| − {1000 * REPLAY_FREE_S:.0f} ms) / "
-                  f"{1000 * REPLAY_SCALE_S:.0f} ms along the captured motion",
+                  f"{1000 * REPLAY_SCALE_S:.0f} ms + {REPLAY_EVENT_COST:g} per missed or extra replayed "
+                  f"contact event + the replayed normal impulse while the plates read zero / "
+                  f"{REPLAY_IMPULSE_BWS:g} BW·s, along the captured motion",
                 "start": self.start_metrics, "calibrated": self.metrics,
                 "replay_timing_excess_s": {"start": self.start_replay_excess_s, "calibrated": self.replay_excess_s},
+                "replay_bad_events": {"start": self.start_replay_bad_events, "calibrated": self.replay_bad_events},
+                "replay_unloaded_impulse_bws": {"start": self.start_replay_unloaded_impulse_bws,
+                                                "calibrated": self.replay_unloaded_impulse_bws},
                 "contact_params": {"k_h": p.k_h, "h": p.h, "a_h": p.a_h, "mu_f": p.mu_f, "v_s": p.v_s,
                                    "stiction_m": p.stiction_m},
                 "toe_angle_rad": {"r": self.feet.r.toe_angle_rad, "l": self.feet.l.toe_angle_rad},
@@ -223,10 +250,11 @@ def calibrate_feet_loop(objective: LoopFeetObjective, generations: int = GENERAT
         backend = ev.backend
     per = objective.metrics_all
     m0 = per(x0)
-    e0 = objective.replay_excess_s(x0)
-    start = objective.total(m0, e0)   # = objective(x0), simulated once
+    r0 = objective.replay_check(x0)
+    start = objective.total(m0, r0)   # = objective(x0), simulated once
     x = res.x if res.f <= start else x0
+    r = r0 if x is x0 else objective.replay_check(x)
     return LoopFeetCalibration(feet_from_x(objective.start, x), min(res.f, start), start, m0,
                                m0 if x is x0 else per(x),
                                seed, popsize, res.generations, res.evaluations, time.perf_counter() - t0,
-                               backend, res.resumed_from, res, e0, objective.replay_excess_s(x))
+                               backend, res.resumed_from, res, r0[0], r[0], r0[1], r[1], r0[2], r[2])
