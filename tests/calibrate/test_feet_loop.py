@@ -70,6 +70,9 @@ def test_floating_soles_are_brought_down_to_the_plates_forces(problem):
     assert before["completed"] and after["completed"]
     assert after["vertical_pct_bw"] < 0.85 * before["vertical_pct_bw"], (before, after)
     assert a.cost < a.start_cost
+    s = a.summary()                                  # no replay given: its terms are reported as zeros
+    assert s["replay_bad_events"] == {"start": 0, "calibrated": 0}
+    assert s["replay_timing_excess_s"] == s["replay_unloaded_impulse_bws"] == {"start": 0.0, "calibrated": 0.0}
     b = calibrate_feet_loop(obj, generations=10, popsize=8, seed=3, workers=1)
     np.testing.assert_array_equal(a.feet.r.y, b.feet.r.y)            # same seed, same feet
     assert a.feet.params == b.feet.params
@@ -95,9 +98,9 @@ def test_replayed_contact_timing_beyond_tolerance_costs(problem, subject_inverse
         return sum(max(0.0, abs(e) - REPLAY_FREE_S) for f in "rl"
                    for e in ct[f]["heel_strike_error_s"] + ct[f]["toe_off_error_s"] if e is not None)
 
-    assert obj.replay_excess_s(low) == pytest.approx(excess(low), abs=1e-12)
-    assert obj.replay_excess_s(low) > obj.replay_excess_s(x0) + 0.005
     excess_s, bad, impulse = obj.replay_check(low)
+    assert excess_s == pytest.approx(excess(low), abs=1e-12)
+    assert excess_s > obj.replay_check(x0)[0] + 0.005
     plain = np.mean([obj.cost(m) for m in obj.metrics_all(low)])
     assert obj(low) == pytest.approx(plain + excess_s / REPLAY_SCALE_S + REPLAY_EVENT_COST * bad
                                      + impulse / REPLAY_IMPULSE_BWS)

@@ -168,10 +168,6 @@ class LoopFeetObjective:
         impulse = float(np.sum(np.where(unloaded, fn, 0.0) * np.gradient(t)[:, None])) / self.bw
         return float(excess), bad, impulse
 
-    def replay_excess_s(self, x) -> float:
-        """The timing part of :meth:`replay_check` (s)."""
-        return self.replay_check(x)[0]
-
     def total(self, metrics: list[dict], replay: tuple[float, int, float]) -> float:
         """The objective from every window's :meth:`metrics` and the :meth:`replay_check`."""
         excess_s, bad, impulse_bws = replay
@@ -206,12 +202,8 @@ class LoopFeetCalibration:
     backend: str
     resumed_from: int
     optimize: OptimizeResult
-    start_replay_excess_s: float = 0.0
-    replay_excess_s: float = 0.0
-    start_replay_bad_events: int = 0
-    replay_bad_events: int = 0
-    start_replay_unloaded_impulse_bws: float = 0.0
-    replay_unloaded_impulse_bws: float = 0.0
+    start_replay: tuple = (0.0, 0, 0.0)   # LoopFeetObjective.replay_check of the start feet ...
+    replay: tuple = (0.0, 0, 0.0)         # ... and of the calibrated ones
 
     def summary(self) -> dict:
         p = self.feet.params
@@ -223,10 +215,8 @@ class LoopFeetCalibration:
                   f"contact event + the replayed normal impulse while the plates read zero / "
                   f"{REPLAY_IMPULSE_BWS:g} BW·s, along the captured motion",
                 "start": self.start_metrics, "calibrated": self.metrics,
-                "replay_timing_excess_s": {"start": self.start_replay_excess_s, "calibrated": self.replay_excess_s},
-                "replay_bad_events": {"start": self.start_replay_bad_events, "calibrated": self.replay_bad_events},
-                "replay_unloaded_impulse_bws": {"start": self.start_replay_unloaded_impulse_bws,
-                                                "calibrated": self.replay_unloaded_impulse_bws},
+                **{key: {"start": self.start_replay[i], "calibrated": self.replay[i]} for i, key in
+                   enumerate(("replay_timing_excess_s", "replay_bad_events", "replay_unloaded_impulse_bws"))},
                 "contact_params": {"k_h": p.k_h, "h": p.h, "a_h": p.a_h, "mu_f": p.mu_f, "v_s": p.v_s,
                                    "stiction_m": p.stiction_m},
                 "toe_angle_rad": {"r": self.feet.r.toe_angle_rad, "l": self.feet.l.toe_angle_rad},
@@ -257,4 +247,4 @@ def calibrate_feet_loop(objective: LoopFeetObjective, generations: int = GENERAT
     return LoopFeetCalibration(feet_from_x(objective.start, x), min(res.f, start), start, m0,
                                m0 if x is x0 else per(x),
                                seed, popsize, res.generations, res.evaluations, time.perf_counter() - t0,
-                               backend, res.resumed_from, res, r0[0], r[0], r0[1], r[1], r0[2], r[2])
+                               backend, res.resumed_from, res, r0, r)
