@@ -77,6 +77,10 @@ class MarkerMap:
     def static_markers(self) -> set[str]:
         return {m for lm in self.landmarks.values() for m in lm.static_names()}
 
+    def options(self) -> dict[str, tuple[Landmark, ...]]:
+        """Every landmark's alternatives (a map without them: its landmarks, one each)."""
+        return self.alternatives or {k: (v,) for k, v in self.landmarks.items()}
+
 
 def shipped_maps() -> list[str]:
     d = resources.files("gaitfd").joinpath("data", "maps")
@@ -216,7 +220,7 @@ def resolve_marker_map(mmap: MarkerMap, static: MarkerData, motion: MarkerData) 
     a ``UserError``, or with a single alternative left for the callers' marker checks); absent
     segment markers are dropped. Returns the resolved map and notes (one line each)."""
     notes, chosen, dropped_lm = [], {}, []
-    alts = mmap.alternatives or {k: (v,) for k, v in mmap.landmarks.items()}
+    alts = mmap.options()
     for name, options in alts.items():
         why = []
         for lm in options:
@@ -256,7 +260,7 @@ def match_marker_case(mmap: MarkerMap, md: MarkerData | None) -> MarkerData | No
     matches."""
     if md is None:
         return None
-    alts = mmap.alternatives or {k: (v,) for k, v in mmap.landmarks.items()}
+    alts = mmap.options()
     wanted = ({m for lms in alts.values() for lm in lms for m in (*lm.static_names(), *lm.motion_names())}
               | {m for ms in mmap.segment_markers.values() for m in ms})
     names, rename = list(md.names), {}
@@ -287,7 +291,7 @@ def choose_marker_map(static0: MarkerData, motion0: MarkerData) -> tuple[MarkerM
     for name in shipped_maps():
         mmap = load_marker_map(name)
         static, motion = match_marker_case(mmap, static0), match_marker_case(mmap, motion0)
-        alts = mmap.alternatives or {k: (v,) for k, v in mmap.landmarks.items()}
+        alts = mmap.options()
         usable = {k for k, opts in alts.items() if any(not _unusable(lm, static, motion) for lm in opts)}
         missing = [k for k in REQUIRED if k in alts and k not in usable]
         if missing:
