@@ -27,7 +27,9 @@ class InverseResult:
     reactions; contact: foot → (m,) bool (filtered force); tau_measured / tau_consistent (m, 14):
     base residuals (x force N, y force N, trunk moment N·m) then the 11 joint torques N·m, with the
     recorded and with the consistent reactions; unresolved (m,) samples where no foot was
-    on the ground (the residual could not be removed).
+    on the ground (the residual could not be removed); known: foot → (m,) bool where the plates'
+    force on that foot is known (outside, e.g. once both feet stand on one plate, the record holds
+    zeros, and the consistent reactions rest on them).
     """
 
     time: np.ndarray
@@ -41,6 +43,14 @@ class InverseResult:
     tau_consistent: np.ndarray
     unresolved: np.ndarray
     filtered: dict[str, np.ndarray] | None = None
+    known: dict[str, np.ndarray] | None = None
+
+    def unknown_as_nan(self, wrenches: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Copies of per-foot wrenches (m, 4) on ``time`` with NaN rows where the foot's force is
+        not known (for files and figures: a zero there would read as a measured swing)."""
+        if self.known is None:
+            return wrenches
+        return {f: np.where(self.known[f][:, None], w, np.nan) for f, w in wrenches.items()}
 
     def in_window(self, window) -> np.ndarray:
         return (self.time >= window[0] - 1e-9) & (self.time <= window[1] + 1e-9)
@@ -62,7 +72,9 @@ def run_inverse(subject: Subject) -> InverseResult:
     model = subject.model
     ft = subject.forces.time
     t = ft[(ft >= subject.time[0]) & (ft <= subject.time[-1])]
-    measured = {f: np.nan_to_num(w) for f, w in subject.forces.at(t).feet.items()}
+    raw = subject.forces.at(t).feet
+    known = {f: np.isfinite(w[:, 1]) for f, w in raw.items()}
+    measured = {f: np.nan_to_num(w) for f, w in raw.items()}
     cutoff = subject.trial.spec.lowpass_hz
     filtered = {f: np.nan_to_num(w) for f, w in lowpass_forces(subject.forces, cutoff).at(t).feet.items()}
     z, zd, zdd = subject.reference(t)
@@ -73,7 +85,7 @@ def run_inverse(subject: Subject) -> InverseResult:
     tau_f = inverse_dynamics(model, z, zd, zdd, ground_reaction_q(model, z, filtered))
     consistent, unresolved = consistent_wrenches(z[:, :2], filtered, tau_f[:, :3], contact)
     tau_c = inverse_dynamics(model, z, zd, zdd, ground_reaction_q(model, z, consistent))
-    return InverseResult(t, z, zd, zdd, measured, consistent, contact, tau_m, tau_c, unresolved, filtered)
+    return InverseResult(t, z, zd, zdd, measured, consistent, contact, tau_m, tau_c, unresolved, filtered, known)
 
 
 def rms(a, axis=0):

@@ -36,7 +36,8 @@ def inverse_figures(out: Path, subject: Subject, inv: InverseResult) -> list[Pat
     return [
         plot_joint_angles(out / "joint_angles.png", subject.time, angles, ref_a, subject.window),
         plot_joint_moments(out / "joint_moments.png", inv.time, moments, ref_m, subject.window),
-        plot_grf(out / "grf_measured_consistent.png", inv.time, inv.measured, inv.consistent,
+        plot_grf(out / "grf_measured_consistent.png", inv.time, inv.unknown_as_nan(inv.measured),
+                 inv.unknown_as_nan(inv.consistent),
                  window=subject.window),
     ]
 

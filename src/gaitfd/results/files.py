@@ -48,14 +48,15 @@ def write_id(path: Path, inv: InverseResult, model) -> Path:
 
 def write_grf(path: Path, inv: InverseResult) -> Path:
     names, cols = [], []
-    for suffix, src in (("", inv.measured), ("_consistent", inv.consistent)):
+    for suffix, src in (("", inv.unknown_as_nan(inv.measured)), ("_consistent", inv.unknown_as_nan(inv.consistent))):
         for f in FEET:
             for k, c in enumerate(("fx", "fy", "px", "mz")):
                 names.append(f"{f}_{c}{suffix}")
                 cols.append(src[f][:, k])
     return write_sto(path, inv.time, names, np.column_stack(cols), name="gaitfd_grf", in_degrees=False,
                      units="fx, fy in N (on the foot); px in m (centre of pressure on the ground, overground frame); mz in N·m about the CoP",
-                     comments=["<foot>_<c>: measured; <foot>_<c>_consistent: corrected so that the inverse-dynamics base residuals vanish"])
+                     comments=["<foot>_<c>: measured; <foot>_<c>_consistent: corrected so that the inverse-dynamics base residuals vanish",
+                               "NaN: the plates' force on that foot is not known there (e.g. both feet on one plate)"])
 
 
 

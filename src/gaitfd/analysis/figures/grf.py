@@ -58,7 +58,8 @@ def _grf_figure(time, measured, consistent, simulated, show_cop, window, min_fy_
                     if foot in d:
                         ts, ws = d[foot]
                         e = ws[:, col] - np.interp(ts, t, w[:, col])
-                        rms = float(np.sqrt(np.mean(e ** 2))) if e.size else float("nan")
+                        known = np.isfinite(e)   # a measured force not known (NaN) is left out
+                        rms = float(np.sqrt(np.mean(e[known] ** 2))) if known.any() else float("nan")
                         ax.fill_between(ts, 0.0, e, color=colors[lab], alpha=0.35, lw=0)
                         ax.plot(ts, e, color=colors[lab], lw=0.6)
                         ax.text(0.99, 0.97 - 0.11 * list(sims).index(lab), f"{lab}: RMS {rms:.0f} N",
@@ -98,7 +99,7 @@ def plot_grf(path, time, measured: Mapping, consistent=None, simulated: Mapping 
 
     ``measured`` {foot: (n, 4) [fx, fy, px, mz]} on ``time`` (n,); ``consistent`` the same on
     ``time`` or a ``(t, {foot: (m, 4)})`` tuple (drawn grey dashed); ``simulated`` {label: (t,
-    {foot: (k, 4)})} in colour. Feet are columns in the order of ``measured`` ("r", "l" titled
+    {foot: (k, 4)})} in colour. NaN (a force not known) is drawn as a gap. Feet are columns in the order of ``measured`` ("r", "l" titled
     Right/Left)."""
     return save(_grf_figure(time, measured, consistent, simulated, show_cop, window, min_fy_cop),
                  path)
