@@ -4,6 +4,7 @@ grf.sto says NaN and the GRF figure draws a gap and leaves it out of its error's
 from dataclasses import replace
 
 import numpy as np
+import pytest
 
 from gaitfd.analysis.figures.grf import _grf_figure
 from gaitfd.inverse import run_inverse
@@ -39,3 +40,7 @@ def test_a_force_not_known_is_nan_in_the_files_and_a_gap_in_the_figure(subject_i
     fig = _grf_figure(inv.time, meas, None, {"case 2": (inv.time, sim)}, False, subject.window, 20.0)
     texts = [t.get_text() for ax in fig.axes for t in ax.texts if "RMS" in t.get_text()]
     assert "case 2: RMS 10 N" in texts                                # not the 500-N stance after the cut
+    spans = [(p.get_x(), p.get_x() + p.get_width()) for ax in fig.axes for p in ax.patches
+             if p.get_label() == "plates' force not known"]
+    assert len(spans) == 4                                            # the right foot's four panels
+    assert spans[0][0] == pytest.approx(inv.time[~inv.known["r"]][0]) and spans[0][1] == inv.time[-1]

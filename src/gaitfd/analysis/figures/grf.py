@@ -20,6 +20,12 @@ def _cop_masked(w: np.ndarray, min_fy: float) -> np.ndarray:
     return px
 
 
+def _unknown_spans(t: np.ndarray, fy: np.ndarray) -> list[tuple[float, float]]:
+    """(start, end) s of the runs where the measured force is NaN (not known)."""
+    edges = np.flatnonzero(np.diff(np.r_[0, np.isnan(fy).astype(np.int8), 0]))
+    return [(float(t[a]), float(t[b - 1])) for a, b in zip(edges[::2], edges[1::2])]
+
+
 def _grf_figure(time, measured, consistent, simulated, show_cop, window, min_fy_cop) -> Figure:
     feet = list(measured)
     if not feet:
@@ -48,6 +54,9 @@ def _grf_figure(time, measured, consistent, simulated, show_cop, window, min_fy_
         for r, (key, col, ylabel) in enumerate(rows):
             ax = axes[r, c]
             shade(ax, window, "analysis window")
+            for a, b in _unknown_spans(meas[foot][0], meas[foot][1][:, 1]):
+                ax.axvspan(a, b, facecolor="none", edgecolor="0.6", hatch="//", lw=0, zorder=0,
+                           label="plates' force not known")
 
             def y(w, col=col):
                 return _cop_masked(w, min_fy_cop) if col == 2 else w[:, col]
