@@ -86,3 +86,9 @@ def test_turned_trial_reads_as_the_original(turned):
         o = prepare_subject(load_trial(load_trial_spec(default_trial_path())), orig)
     assert s.model.total_mass == pytest.approx(o.model.total_mass)
     np.testing.assert_allclose(s.z, o.z, atol=1e-5)  # TRC rounding (1e-5 mm) only
+    # the captured markers the simulated ones are scored against are the turned ones, as the IK's
+    from gaitfd.analysis.metrics import captured_markers
+    (ts, ms), (to, mo) = captured_markers(s), captured_markers(o)
+    np.testing.assert_allclose(ts, to)
+    for name in o.model.marker_names:
+        np.testing.assert_allclose(ms[name], mo[name], atol=1e-6)

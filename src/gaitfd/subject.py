@@ -52,7 +52,9 @@ class Subject:
     marker_rmse_m: per IK target (landmarks and markers) RMS residual, m; notes: warnings shown;
     inputs: how the input was read (heading, static pose, plates, window and why, mass check);
     sole_ends: {side: ``SoleEnds``} the toes and heel rounding the walk asks of the default soles
-    ({}: none; ``gaitfd.contact.toe``, ``gaitfd.contact.sole_height``).
+    ({}: none; ``gaitfd.contact.toe``, ``gaitfd.contact.sole_height``); markers: the captured
+    markers as the IK took them (turned so that the subject walks along +x, gaps filled, cut to
+    the frames used; m, lab origin; ``trial.markers`` holds them as the file has them).
     """
 
     trial: Trial
@@ -69,6 +71,7 @@ class Subject:
     notes: tuple[str, ...] = field(default_factory=tuple)
     inputs: dict = field(default_factory=dict)
     sole_ends: dict = field(default_factory=dict)
+    markers: MarkerData | None = None
 
     @property
     def belt_speed_mps(self) -> float:
@@ -372,4 +375,5 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
             warnings.warn(msg)
             notes.append(msg)
     return Subject(trial, model, mmap, forces, window, t, z_ik, z_f, motion,
-                   dict(zip(res.names, map(float, res.rmse_m))), tuple(fixed), tuple(notes), inputs, ends)
+                   dict(zip(res.names, map(float, res.rmse_m))), tuple(fixed), tuple(notes), inputs, ends,
+                   markers)

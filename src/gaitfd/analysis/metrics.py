@@ -25,7 +25,7 @@ def captured_markers(subject) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     overground frame of the coordinates (ground at y = 0); NaN where a marker was missing."""
     from ..prep.treadmill import to_overground
 
-    mk, m = subject.trial.markers, subject.model
+    mk, m = subject.markers, subject.model
     t = np.asarray(mk.time, float)
     v, g = subject.forces.belt_speed_mps, subject.forces.ground_y_m
     out = {}
