@@ -54,6 +54,7 @@ def _row(name: str, out: Path, code: int, wall: float) -> dict:
     row["id_residual_percent_bw"] = 100 * idd.get("residual_force_rms_N", float("nan")) / bw
     ct = s.get("contact_timing", {})
     row["timing_ms"] = 1000 * ct["max_abs_error_s"] if "max_abs_error_s" in ct else None
+    row["timing_holds"] = ct.get("holds")
     row["captured_slip_m"] = ct.get("captured_stance_slip_m")
     row["cases"] = {}
     for k, c in sorted(s.get("cases", {}).items()):
@@ -63,16 +64,19 @@ def _row(name: str, out: Path, code: int, wall: float) -> dict:
                            .get("horizontal", {}).get("both"),
                            "peak_ratio": c.get("peak_vertical_force_ratio"), "slip_m": c.get("stance_slip_m"),
                            "start_ratio": c.get("start_peak_vertical_force_ratio"),
-                           "failure": c.get("failure")}
+                           "failure": c.get("failure"),
+                           "timing_ms": 1000 * c["contact_timing"]["max_abs_error_s"] if "contact_timing" in c else None,
+                           "timing_holds": c.get("contact_timing", {}).get("holds")}
     return row
 
 
 def _table(rows: list[dict]) -> str:
-    head = ("| trial | exit | window (s) | plates → feet | ID residual % BW | contact timing (ms) | "
+    head = ("| trial | exit | window (s) | plates → feet | ID residual % BW | replayed contact timing (ms) | "
             "captured stance slip r / l (mm) | case | "
             "completed | RMSE (cm) | vertical GRF RMSE r / l (% BW) | horizontal GRF RMSE (% BW) | "
-            "peak force ratio r / l | first 50 ms peak ratio r / l | stance slip r / l (mm) | wall (s) |")
-    lines = [head, "|" + "|".join(["---"] * 16) + "|"]
+            "peak force ratio r / l | first 50 ms peak ratio r / l | stance slip r / l (mm) | "
+            "simulated contact timing (ms) | wall (s) |")
+    lines = [head, "|" + "|".join(["---"] * 17) + "|"]
     for r in rows:
         cases = r.get("cases") or {"—": {}}
         cs = r.get("captured_slip_m") or {}
@@ -87,7 +91,7 @@ def _table(rows: list[dict]) -> str:
                 r["trial"] if first else "", str(r["exit"]) if first else "",
                 r.get("window", "—") if first else "", r.get("plates", "—") if first else "",
                 _fmt(r.get("id_residual_percent_bw"), 1, 1) if first else "",
-                _fmt(r.get("timing_ms"), 1, 0) if first else "",
+                _timing(r.get("timing_ms"), r.get("timing_holds")) if first else "",
                 (f"{_fmt(cs.get('r'), 1000, 0)} / {_fmt(cs.get('l'), 1000, 0)}" if cs else "—") if first else "",
                 k, done, _fmt(c.get("rmse_m"), 100),
                 f"{_fmt(v.get('r'), 1, 1)} / {_fmt(v.get('l'), 1, 1)}" if v else "—",
@@ -95,8 +99,15 @@ def _table(rows: list[dict]) -> str:
                 f"{_fmt(pk.get('r'), 1)} / {_fmt(pk.get('l'), 1)}" if pk else "—",
                 f"{_fmt(st.get('r'), 1)} / {_fmt(st.get('l'), 1)}" if st else "—",
                 f"{_fmt(sl.get('r'), 1000, 0)} / {_fmt(sl.get('l'), 1000, 0)}" if sl else "—",
+                _timing(c.get("timing_ms"), c.get("timing_holds")),
                 f"{r['wall_s']:.0f}" if first else ""]) + " |")
-    return "\n".join(lines)
+    return "\n".join(lines) + ("\n\nContact timing: the worst heel strike or toe-off against the plates; "
+                               "* the feet do not meet the ground when the plates say (an event beyond "
+                               "±20 ms, or contact the plates do not have).")
+
+
+def _timing(ms, holds) -> str:
+    return "—" if ms is None else _fmt(ms, 1, 0) + ("" if holds or holds is None else "*")
 
 
 def run_trial(name: str, trial: Path | None, out_root: Path, args, key: str | None = None) -> dict:

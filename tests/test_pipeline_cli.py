@@ -50,6 +50,17 @@ def test_simulate_meets_the_paper_ordering_with_the_shipped_calibration(simulate
     for f in "rl":
         assert ct["captured_stance_slip_m"][f] == max(ct["captured_stance_slip_per_stance_m"][f])
         assert 0.005 < ct["captured_stance_slip_m"][f] < 0.1
+    # the simulated feet's contact timing, per case, as the written forces give it
+    from gaitfd.analysis.contact_timing import contact_timing
+
+    fn = np.column_stack([sim.column(f"{f}_fy") for f in "rl"])
+    plates = np.column_stack([np.interp(sim.time, meas.time, meas.column(f"{f}_fy")) for f in "rl"])
+    again = contact_timing(sim.time, fn, plates, s["body_mass_kg"] * 9.81, (sim.time[0] + 0.02, sim.time[-1] - 0.02))
+    assert c2["contact_timing"]["max_abs_error_s"] == pytest.approx(again["max_abs_error_s"], abs=1e-9)
+    assert c2["contact_timing"]["holds"] == again["holds"]
+    assert len(c2["contact_timing"]["l"]["heel_strike_error_s"]) == 1    # the left heel strike mid-window
+    assert c2["contact_timing"]["r"]["heel_strike_error_s"] == []        # the window's own strikes: not scored
+    assert c2["contact_timing"]["max_abs_error_s"] < 0.05                 # measured 37 ms (the GA's soles)
     k = read_sto(simulated / "case2_kinematics.sto")
     assert k.in_degrees and k.names[:3] == ("x", "y", "trunk")
     assert k.time[0] == pytest.approx(s["window"]["start_s"])

@@ -257,6 +257,11 @@ def run_cases(rep, subject, inv, feet, weights, cases, step_ms=1.0, grf_weights=
     markers = captured_markers(subject)
     summary["cases"] = {str(k): case_metrics(model, feet, ref, r, inv.measured, inv.consistent,
                                              inv.tau_consistent, inv.time, markers) for k, r in done.items()}
+    for k, c in summary["cases"].items():
+        problems = timing_problems(c["contact_timing"])
+        if problems:
+            rep.info(f"gaitfd: warning: case {k}: the simulated feet do not meet the ground when the plates "
+                     "say: " + "; ".join(problems))
     add_variants(summary, model, feet, ref, inv, done, case1_outputs)
     summary["settings"] = {**(settings or {}), "lost_when": lost.as_dict()}
     summary["process_wall_s"] = time.perf_counter() - t_wall

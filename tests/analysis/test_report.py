@@ -31,7 +31,9 @@ def _case(rmse, completed=True, **kw):
          "marker_rmse": {"mean_m": 0.0155, "per_marker_m": {"R.ASIS": 0.013}, "frames": 74},
          "peak_vertical_force_N": {"r": 869.0, "l": 1058.0},
          "peak_vertical_force_ratio": {"r": 1.08, "l": 0.94}, "start_peak_vertical_force_ratio": {"r": 1.85, "l": None},
-         "stance_slip_m": {"r": 0.0274, "l": 0.0168}}
+         "stance_slip_m": {"r": 0.0274, "l": 0.0168},
+         "contact_timing": {"max_abs_error_s": 0.049, "holds": False, "r": {"contact_while_unloaded_s": 0.11},
+                            "l": {"contact_while_unloaded_s": 0.0}}}
     c.update(kw)
     return c
 
@@ -47,7 +49,7 @@ SUMMARY = {
                          "residual_rms": {"x_force_N": 15.4, "y_force_N": 17.7, "trunk_moment_Nm": 11.3},
                          "joint_moment_peak_Nm": {"r_hip": -59.8}},
     "feet": {"per_foot": {"r": {"normal_N": 257.6, "tangential_N": 94.9, "moment_Nm": 45.5, "normal_pct_bw": 36.2}}},
-    "cases": {"1": _case(0.0137), "2": _case(0.00827), "3": _case(0.4818, completed=False)},
+    "cases": {"1": _case(0.0137, contact_timing={"max_abs_error_s": 0.009, "holds": True}), "2": _case(0.00827), "3": _case(0.4818, completed=False)},
     "contact_timing": {"tolerance_s": 0.02, "max_abs_error_s": 0.031, "holds": False,
                        "r": {"heel_strike_error_s": [-0.031], "toe_off_error_s": [0.004], "missed_events": 0,
                              "extra_events": 0},
@@ -116,6 +118,8 @@ def test_report_reads_like_a_results_section(tmp_path, figure_files):
     assert ">1.08 ×<" in grf and ">1.85 ×<" in grf and ">27 mm<" in grf
     assert "First 50 ms: peak ÷ measured, left foot</td><td>—<" in grf  # an unloaded foot: no ratio
     assert "the captured motion itself on these soles: right foot 38 mm, left foot 16 mm" in grf
+    assert ">9.0 ms<" in grf and ">49 ms<" in grf and "while the plate reads zero, right foot</td><td>—<" in grf
+    assert ">110 ms<" in grf and "Feet on the ground when the plates say</td><td>yes</td><td>no</td>" in grf
     assert "Cp = 1000 s⁻², Cv = 63.2 s⁻¹, Kp = 1000 s⁻¹" in text
     assert "Other figures" in text                     # a figure of no section is still shown
     visible = _visible(text)

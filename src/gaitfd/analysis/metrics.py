@@ -8,6 +8,7 @@ from ..contact.foot import Feet
 from ..dynamics.grf import base_contribution
 from ..dynamics.matrix_r import bias_forces, mass_matrix
 from ..model.kinematics import model_points_trajectory, points_world
+from .contact_timing import TOLERANCE_S, contact_timing, replay_inputs
 
 
 def _rms(a, axis=None):
@@ -108,7 +109,6 @@ def captured_stance_slip(subject, feet: Feet, t_force, measured: dict, h: float 
     reads above 10 % BW, under the contact model's centre of pressure along the kinematic replay.
     A simulation that tracked the motion exactly would slide this much."""
     from ..contact.volumetric import contact_series
-    from .contact_timing import replay_inputs
 
     t, z, zd, meas, (w0, w1) = replay_inputs(subject, t_force, measured, h=h)
     k = (t >= w0 - 1e-9) & (t <= w1 + 1e-9)
@@ -165,6 +165,8 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
     in_win = (t_id >= tr.t[0] - 1e-9) & (t_id <= ref.t[-1] + 1e-9)
     peak_meas = {f: float(measured[f][in_win, 1].max()) if in_win.any() else 0.0 for f in ("r", "l")}
     slips = stance_slip(model, tr.t, tr.z, tr.zd, result.wrench, feet)
+    fn_meas = np.column_stack([np.interp(tr.t, t_id, measured[f][:, 1]) for f in ("r", "l")])
+    edges = (tr.t[0] + TOLERANCE_S, max(tr.t[0] + TOLERANCE_S, tr.t[-1] - TOLERANCE_S))
     return {
         "completed": bool(tr.completed),
         "lost": bool(result.lost),
@@ -199,4 +201,7 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
         "grf_percent_bw": {"measured": grf_errors(tr.t, result.wrench, t_id, measured, bw),
                            "consistent": grf_errors(tr.t, result.wrench, t_id, consistent, bw)},
         "marker_rmse": marker_rmse(model, tr.t, tr.z, markers) if markers is not None else None,
+        "contact_timing": {"note": "the simulated feet against the plates; events within 20 ms of the "
+                                   "simulation's ends are not scored (the other side of them is not simulated)",
+                           **contact_timing(tr.t, result.wrench[:, :, 1], fn_meas, bw, edges)},
     }

@@ -81,14 +81,24 @@ def _grf_section(figs: dict, cases: Mapping, pair, captured_slip=None) -> str:
         peaks += [[f"{word}, {label(f).lower()}"] + [qty(get(cases[k], field, f), "×") for k in keys] for f in _FEET]
     peaks += [[f"Stance slip (largest), {label(f).lower()}"]
               + [qty(get(cases[k], "stance_slip_m", f), "mm", 2, 1000) for k in keys] for f in _FEET]
+    peaks.append(["Contact timing, worst heel strike or toe-off"]
+                 + [qty(get(cases[k], "contact_timing", "max_abs_error_s"), "ms", 2, 1000) for k in keys])
+    peaks += [[f"In contact while the plate reads zero, {label(f).lower()}"]
+              + [qty(get(cases[k], "contact_timing", f, "contact_while_unloaded_s"), "ms", 2, 1000) for k in keys]
+              for f in _FEET]
+    peaks.append(["Feet on the ground when the plates say"]
+                 + [{True: "yes", False: "no"}.get(get(cases[k], "contact_timing", "holds"), "—") for k in keys])
     slip = ("Stance slip: the sliding path of the foot's material point under the centre of pressure "
             "per stance loaded above 10 % of body weight")
     if isinstance(captured_slip, Mapping):
         slip += (" (the captured motion itself on these soles: "
                  + ", ".join(f"{label(f).lower()} {qty(captured_slip.get(f), 'mm', 2, 1000)}" for f in _FEET) + ")")
-    tables.append(table(head, peaks, caption="Peaks, the start's peak, stance slip",
+    tables.append(table(head, peaks, caption="Peaks, the start's peak, stance slip, contact timing",
                         note="Centre of pressure: RMS distance where both the simulated and the reference "
-                             "vertical force exceed 10 % of body weight. " + slip + "."))
+                             "vertical force exceed 10 % of body weight. " + slip + ". Contact timing: the "
+                             "simulated feet against the plates (normal force above 2 % of body weight), "
+                             "every heel strike and toe-off within ±20 ms and no contact the plates do not "
+                             "have for a yes."))
     return "<h2>Ground reactions</h2>" + pair(figs, "grf", "".join(tables))
 
 
