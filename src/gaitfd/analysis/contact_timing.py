@@ -21,6 +21,13 @@ TOLERANCE_S = 0.02    # the target: every event within ±20 ms
 EDGE_S = 0.005        # events this close outside the window count (a window starts at a heel strike)
 
 
+def simulated_span(t: np.ndarray) -> tuple[float, float]:
+    """The span (s) of a simulation on t whose events are scored: TOLERANCE_S in from each end (an
+    event there has its other side outside the simulation: a window starts at a heel strike)."""
+    a = float(t[0]) + TOLERANCE_S
+    return a, max(a, float(t[-1]) - TOLERANCE_S)
+
+
 def replay_normal_forces(model, feet, z: np.ndarray, zd: np.ndarray) -> np.ndarray:
     """(n, 2) N: the contact model's normal force per foot (r, l) along (z, zd) (n, 14)."""
     return contact_series(model, feet, z, zd)[:, :, 1]

@@ -8,7 +8,7 @@ from ..contact.foot import Feet
 from ..dynamics.grf import base_contribution
 from ..dynamics.matrix_r import bias_forces, mass_matrix
 from ..model.kinematics import model_points_trajectory, points_world
-from .contact_timing import TOLERANCE_S, contact_timing, replay_inputs
+from .contact_timing import contact_timing, replay_inputs, simulated_span
 
 
 def _rms(a, axis=None):
@@ -166,7 +166,6 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
     peak_meas = {f: float(measured[f][in_win, 1].max()) if in_win.any() else 0.0 for f in ("r", "l")}
     slips = stance_slip(model, tr.t, tr.z, tr.zd, result.wrench, feet)
     fn_meas = np.column_stack([np.interp(tr.t, t_id, measured[f][:, 1]) for f in ("r", "l")])
-    edges = (tr.t[0] + TOLERANCE_S, max(tr.t[0] + TOLERANCE_S, tr.t[-1] - TOLERANCE_S))
     return {
         "completed": bool(tr.completed),
         "lost": bool(result.lost),
@@ -203,5 +202,5 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
         "marker_rmse": marker_rmse(model, tr.t, tr.z, markers) if markers is not None else None,
         "contact_timing": {"note": "the simulated feet against the plates; events within 20 ms of the "
                                    "simulation's ends are not scored (the other side of them is not simulated)",
-                           **contact_timing(tr.t, result.wrench[:, :, 1], fn_meas, bw, edges)},
+                           **contact_timing(tr.t, result.wrench[:, :, 1], fn_meas, bw, simulated_span(tr.t))},
     }
