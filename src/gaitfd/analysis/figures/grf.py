@@ -108,7 +108,7 @@ def plot_grf(path, time, measured: Mapping, consistent=None, simulated: Mapping 
 
     ``measured`` {foot: (n, 4) [fx, fy, px, mz]} on ``time`` (n,); ``consistent`` the same on
     ``time`` or a ``(t, {foot: (m, 4)})`` tuple (drawn grey dashed); ``simulated`` {label: (t,
-    {foot: (k, 4)})} in colour. NaN (a force not known) is drawn as a gap. Feet are columns in the order of ``measured`` ("r", "l" titled
-    Right/Left)."""
+    {foot: (k, 4)})} in colour. NaN (a force not known) is drawn as a gap, hatched. Feet are
+    columns in the order of ``measured`` ("r", "l" titled Right/Left)."""
     return save(_grf_figure(time, measured, consistent, simulated, show_cop, window, min_fy_cop),
                  path)
