@@ -32,8 +32,11 @@ def _case(rmse, completed=True, **kw):
          "peak_vertical_force_N": {"r": 869.0, "l": 1058.0},
          "peak_vertical_force_ratio": {"r": 1.08, "l": 0.94}, "start_peak_vertical_force_ratio": {"r": 1.85, "l": None},
          "stance_slip_m": {"r": 0.0274, "l": 0.0168},
-         "contact_timing": {"max_abs_error_s": 0.049, "holds": False, "r": {"contact_while_unloaded_s": 0.11},
-                            "l": {"contact_while_unloaded_s": 0.0}}}
+         "contact_timing": {"max_abs_error_s": 0.049, "holds": False, "tolerance_s": 0.02,
+                            "r": {"heel_strike_error_s": [], "toe_off_error_s": [-0.049], "missed_events": 0,
+                                  "extra_events": 3, "contact_while_unloaded_s": 0.11},
+                            "l": {"heel_strike_error_s": [0.004], "toe_off_error_s": [], "missed_events": 0,
+                                  "extra_events": 0, "contact_while_unloaded_s": 0.0}}}
     c.update(kw)
     return c
 
@@ -103,6 +106,7 @@ def test_report_reads_like_a_results_section(tmp_path, figure_files):
             "contact while its plate reads zero)") in text
     assert "Case 3 failed at 1.03 s: hip below 0.4 m" in text and 'class="fail"' in text
     assert "0.618–1.852 s (1.234 s)" in text and "from a right heel strike to the next" in text
+    assert "belt speed 1.12 m/s (treadmill motion made overground)" in text
     # the headline: cm, % BW, "none", speed; the paper's Table 3 beside it
     head = text[text.index("analysis: headline"): text.index("Base body")]
     for cell in (">1.37 cm<", ">0.827 cm<", ">48.2 cm<", ">10.7 cm<", ">3.82 cm<", ">1.55 cm<",
@@ -120,6 +124,9 @@ def test_report_reads_like_a_results_section(tmp_path, figure_files):
     assert "the captured motion itself on these soles: right foot 38 mm, left foot 16 mm" in grf
     assert ">9.0 ms<" in grf and ">49 ms<" in grf and "while the plate reads zero, right foot</td><td>—<" in grf
     assert ">110 ms<" in grf and "Feet on the ground when the plates say</td><td>yes</td><td>no</td>" in grf
+    assert ("Case 2: the simulated feet do not meet the ground when the plates say: right toe-off 49 ms early; "
+            "right foot: 3 contact event(s) the plates do not have (110 ms in contact while its plate reads "
+            "zero)") in text and "Case 1: the simulated feet" not in text
     assert "Cp = 1000 s⁻², Cv = 63.2 s⁻¹, Kp = 1000 s⁻¹" in text
     assert "Other figures" in text                     # a figure of no section is still shown
     visible = _visible(text)
@@ -135,7 +142,11 @@ def test_table3_from_the_summary_when_present(tmp_path):
     s["opensim_cmc"] = {"joint_centre_rmse_m": 0.0118, "joint_angle_rmse_mean_deg": 0.269,
                         "residual_rms": {"fx_N": 5.28, "fy_N": 6.97, "mz_Nm": 6.53}, "realtime_factor": 0.0199,
                         "note": "joint centres vs OpenSim IK"}
+    s["belt_speed_mps"], s["events_s"] = 0.0, {"l": {"heel_strikes": [0.6185]}}   # overground, from the left
     text = _html(write_report(tmp_path / "r.html", "t", s, []))
+    window = text[text.index("Analysis window"):]
+    window = window[:window.index("</div>")]
+    assert "from a left heel strike to the next" in window and "overground" in window and "treadmill" not in window
     assert "the paper&#x27;s setup" in text and ">9.12 cm<" in text and "RMS of the points" in text
     assert "OpenSim CMC" in text and ">1.18 cm<" in text and "5.3 N, 7.0 N, 6.5 N·m RMS" in text
     assert "0.020× real time" in text and 'class="peer"' in text

@@ -195,6 +195,11 @@ def _warnings(summary: Mapping, cases: Mapping) -> str:
         items.append("Along the captured motion the model's feet do not meet the ground when the plates say: "
                      + "; ".join(timing_problems(ct)) + f" (target ±{number(1000 * ct.get('tolerance_s', 0.02), 0)} "
                      "ms, no contact the plates do not have; contact_timing in summary.json).")
+    for k in sorted(cases, key=case_sort_key):
+        problems = timing_problems(cases[k].get("contact_timing") or {})
+        if problems:
+            items.append(f"Case {k}: the simulated feet do not meet the ground when the plates say: "
+                         + "; ".join(problems) + " (the case's contact_timing in summary.json).")
     fixed = get(summary, "ik", "fixed_coordinates") or []
     if fixed:
         items.append("Kept at neutral (no landmarks): " + ", ".join(label(c) for c in fixed) + ".")
@@ -209,11 +214,15 @@ def _window(summary: Mapping) -> str:
         return ""
     t0, t1 = w["start_s"], w["end_s"]
     parts = [f"<b>Analysis window</b> {t0:.3f}–{t1:.3f} s ({t1 - t0:.3f} s)"]
-    hs = get(summary, "events_s", "r", "heel_strikes") or []
-    if any(abs(h - t0) < 0.02 for h in hs):
-        parts.append("from a right heel strike to the next")
-    if summary.get("belt_speed_mps") is not None:
-        parts.append(f"belt speed {qty(summary['belt_speed_mps'], 'm/s')} (treadmill motion made overground)")
+    for f, side in (("r", "right"), ("l", "left")):
+        if any(abs(h - t0) < 0.02 for h in get(summary, "events_s", f, "heel_strikes") or []):
+            parts.append(f"from a {side} heel strike to the next")
+            break
+    v = summary.get("belt_speed_mps")
+    if v:
+        parts.append(f"belt speed {qty(v, 'm/s')} (treadmill motion made overground)")
+    elif v is not None:
+        parts.append("overground")
     if summary.get("body_mass_kg") is not None:
         parts.append(f"body mass {qty(summary['body_mass_kg'], 'kg')}")
     return '<div class="window">' + " · ".join([parts[0]] + [e(p) for p in parts[1:]]) + "</div>"
