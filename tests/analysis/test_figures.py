@@ -230,3 +230,16 @@ def test_a_long_record_is_drawn_around_its_window():
     time_limits(ax, t)
     assert ax.get_xlim() == pytest.approx((0.0, 30.0))
     plt.close(fig)
+
+
+def test_the_joint_angle_figure_leaves_out_the_joints_kept_neutral(subject_inverse, tmp_path, monkeypatch):
+    from dataclasses import replace
+
+    import gaitfd.analysis.figures as F
+    from gaitfd.results.figures import inverse_figures
+
+    subject, inv = subject_inverse
+    drawn = {}
+    monkeypatch.setattr(F, "plot_joint_angles", lambda path, t, angles, *a, **k: drawn.update(angles) or path)
+    inverse_figures(tmp_path, replace(subject, fixed_coords=("neck", "r_shoulder")), inv)
+    assert "neck" not in drawn and "r_shoulder" not in drawn and {"trunk", "r_knee", "l_shoulder"} <= set(drawn)

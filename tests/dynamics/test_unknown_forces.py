@@ -44,3 +44,4 @@ def test_a_force_not_known_is_nan_in_the_files_and_a_gap_in_the_figure(subject_i
              if p.get_label() == "plates' force not known"]
     assert len(spans) == 4                                            # the right foot's four panels
     assert spans[0][0] == pytest.approx(inv.time[~inv.known["r"]][0]) and spans[0][1] == inv.time[-1]
+

@@ -22,7 +22,7 @@ def inverse_figures(out: Path, subject: Subject, inv: InverseResult) -> list[Pat
     from ..analysis.figures import plot_grf, plot_joint_angles, plot_joint_moments
 
     m, spec = subject.model, subject.trial.spec
-    names = ["trunk", *JOINTS]
+    names = [n for n in ("trunk", *JOINTS) if n not in subject.fixed_coords]  # a joint kept neutral: a flat line
     angles = {n: np.rad2deg(subject.z[:, m.coord(n)]) for n in names}
     moments = {n: inv.tau_measured[:, m.coord(n)] for n in JOINTS}
     ref_a = ref_m = None
