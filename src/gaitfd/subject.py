@@ -82,7 +82,9 @@ class Subject:
         return self.motion.value(t), self.motion.d1(t), self.motion.d2(t)
 
 
-def _overground_xy(traj: dict[str, np.ndarray], time: np.ndarray, v: float, ground_y: float):
+def overground_xy(traj: dict[str, np.ndarray], time: np.ndarray, v: float, ground_y: float):
+    """{name: (n, 2) m} of lab trajectories {name: (n, 3)} at time (s) in the overground frame of
+    the coordinates: the belt's travel at v m/s added to x, the ground at y = 0."""
     return {k: np.c_[to_overground(time, a[:, 0], v), a[:, 1] - ground_y] for k, a in traj.items()}
 
 
@@ -342,8 +344,8 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
                                    static_lm=slm)
     t = np.asarray(markers.time, float)
     v, g = forces.belt_speed_mps, forces.ground_y_m
-    lxy = _overground_xy(mlm, t, v, g)
-    mxy = _overground_xy({n: markers.xyz[:, i, :] for i, n in enumerate(markers.names)}, t, v, g)
+    lxy = overground_xy(mlm, t, v, g)
+    mxy = overground_xy({n: markers.xyz[:, i, :] for i, n in enumerate(markers.names)}, t, v, g)
 
     free = np.ones(model.ndof, bool)
     fixed = []

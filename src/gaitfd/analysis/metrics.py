@@ -24,16 +24,12 @@ def point_rmse(model, z_ref: np.ndarray, z_sim: np.ndarray) -> float:
 def captured_markers(subject) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """(time (n,) s, {marker: (n, 2) m}) of the captured markers that the model carries, in the
     overground frame of the coordinates (ground at y = 0); NaN where a marker was missing."""
-    from ..prep.treadmill import to_overground
+    from ..subject import overground_xy
 
-    mk, m = subject.markers, subject.model
+    mk, f = subject.markers, subject.forces
     t = np.asarray(mk.time, float)
-    v, g = subject.forces.belt_speed_mps, subject.forces.ground_y_m
-    out = {}
-    for name in m.marker_names:
-        a = mk.xyz[:, mk.names.index(name), :]
-        out[name] = np.column_stack([to_overground(t, a[:, 0], v), a[:, 1] - g])
-    return t, out
+    traj = {name: mk.xyz[:, mk.names.index(name), :] for name in subject.model.marker_names}
+    return t, overground_xy(traj, t, f.belt_speed_mps, f.ground_y_m)
 
 
 def marker_rmse(model, t, z, markers) -> dict:
@@ -151,10 +147,13 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
     names = model.coord_names
     bw = model.total_mass * model.gravity
     grf = {}
+    fn_meas = np.zeros((tr.t.shape[0], 2))   # the plates' normal forces on the simulation's grid
     for label, src in (("measured", measured), ("consistent", consistent)):
         per = {}
         for k, f in enumerate(("r", "l")):
-            w = np.column_stack([np.interp(tr.t, t_id, src[f][:, c]) for c in range(4)])
+            w = np.column_stack([np.interp(tr.t, t_id, src[f][:, c]) for c in (0, 1)])
+            if label == "measured":
+                fn_meas[:, k] = w[:, 1]
             per[f] = {"normal": _rms(result.wrench[:, k, 1] - w[:, 1]),
                       "tangential": _rms(result.wrench[:, k, 0] - w[:, 0])}
         grf[label] = per
@@ -165,7 +164,6 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
     in_win = (t_id >= tr.t[0] - 1e-9) & (t_id <= ref.t[-1] + 1e-9)
     peak_meas = {f: float(measured[f][in_win, 1].max()) if in_win.any() else 0.0 for f in ("r", "l")}
     slips = stance_slip(model, tr.t, tr.z, tr.zd, result.wrench, feet)
-    fn_meas = np.column_stack([np.interp(tr.t, t_id, measured[f][:, 1]) for f in ("r", "l")])
     return {
         "completed": bool(tr.completed),
         "lost": bool(result.lost),
