@@ -15,6 +15,7 @@ from .prep.events import longest_window
 
 FEET_CHECKPOINT = "calibrate_feet.checkpoint.npz"
 FEET_LOOP_CHECKPOINT = "calibrate_feet_loop.checkpoint.npz"
+WEIGHTS_LOOP_CHECKPOINT = "refine_weights_loop.checkpoint.npz"
 WEIGHTS_CHECKPOINT = "tune_weights.checkpoint.npz"
 
 
@@ -120,25 +121,33 @@ def tune_weights_stage(args, rep, out: Path, subject, inv, feet, summary: dict):
     return tw.weights
 
 
+def loop_objective(subject, inv, feet, weights):
+    """The in-loop objective (gaitfd.calibrate.feet_loop) from ``feet`` with case-2 ``weights`` on
+    the tuning windows, against the plates, with the captured motion's replay."""
+    from .analysis.contact_timing import replay_inputs
+    from .calibrate.feet_loop import LoopFeetObjective
+    from .simulate import build_reference
+
+    refs = [build_reference(subject, inv, w, 1e-3) for w in tuning_windows(subject)]
+    meas = [np.stack([np.column_stack([np.interp(r.t, inv.time, inv.measured[f][:, c]) for c in (0, 1)])
+                      for f in ("r", "l")], axis=1) for r in refs]
+    return LoopFeetObjective(subject.model, feet, refs, meas, weights,
+                             replay=replay_inputs(subject, inv.time, inv.measured))
+
+
 def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: dict):
     """CMA-ES over the soles and contact parameters on simulated case-2 runs (gaitfd.calibrate.
     feet_loop) from ``feet``; writes feet.toml (over the GA's), feet_boundaries.png and
     convergence_feet_loop.png; summary.json ``feet_loop``."""
-    from .analysis.contact_timing import replay_inputs
     from .analysis.figures import history_rows, plot_convergence
-    from .calibrate.feet_loop import GENERATIONS, POPSIZE, LoopFeetObjective, calibrate_feet_loop
+    from .calibrate.feet_loop import GENERATIONS, POPSIZE, calibrate_feet_loop
     from .contact.feet_toml import write_feet_toml
-    from .simulate import build_reference
 
     _progress_logging(rep)
     wins = tuning_windows(subject)
-    refs = [build_reference(subject, inv, w, 1e-3) for w in wins]
-    meas = [np.stack([np.column_stack([np.interp(r.t, inv.time, inv.measured[f][:, c]) for c in (0, 1)])
-                      for f in ("r", "l")], axis=1) for r in refs]
     rep.info(f"calibrating feet in the loop: CMA-ES (pycma), {GENERATIONS} generations × {POPSIZE}, seed "
              f"{args.seed}, simulated case 2 against the plates on " + ", ".join(f"{a:.3f}–{b:.3f} s" for a, b in wins))
-    obj = LoopFeetObjective(subject.model, feet, refs, meas, weights,
-                            replay=replay_inputs(subject, inv.time, inv.measured))
+    obj = loop_objective(subject, inv, feet, weights)
     cal = calibrate_feet_loop(obj, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
                               checkpoint=out / FEET_LOOP_CHECKPOINT, resume=args.resume,
                               progress=rep.tty and not rep.quiet)
@@ -158,3 +167,38 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
              f"horizontal {a['horizontal_pct_bw']:.1f} → {b['horizontal_pct_bw']:.1f} % BW; k_h {p.k_h:.3g}, "
              f"a_h {p.a_h:.3g}, mu {p.mu_f:.2f}; {cal.evaluations} simulations in {cal.wall_s:.1f} s")
     return cal.feet
+
+
+def loop_weights_stage(args, rep, out: Path, subject, inv, feet, weights, summary: dict):
+    """CMA-ES over the case-2 weights on the in-loop objective with ``feet`` fixed
+    (gaitfd.calibrate.weights_loop); writes weights.toml (over the first tuning's) and
+    convergence_weights_loop.png; summary.json ``weights_loop``."""
+    from .analysis.figures import history_rows, plot_convergence
+    from .calibrate.weights_loop import GENERATIONS, POPSIZE, LoopWeightsObjective, refine_weights_loop
+    from .control.weights import write_weights_toml
+
+    _progress_logging(rep)
+    rep.info(f"refining case-2 weights in the loop: CMA-ES (pycma), {GENERATIONS} generations × {POPSIZE}, "
+             f"seed {args.seed}, the in-loop objective with the calibrated feet")
+    obj = LoopWeightsObjective(loop_objective(subject, inv, feet, weights), feet)
+    tw = refine_weights_loop(obj, weights, GENERATIONS, POPSIZE, seed=args.seed, workers=args.workers,
+                             scheduler=args.scheduler,
+                             checkpoint=out / WEIGHTS_LOOP_CHECKPOINT, resume=args.resume,
+                             progress=rep.tty and not rep.quiet)
+    wins = tuning_windows(subject)
+    write_weights_toml(out / "weights.toml", tw.weights, comments=[
+        f"tuned by gaitfd run (CMA-ES, pycma, seed {tw.seed}): point RMSE over "
+        + ", ".join(f"{a:.3f}–{b:.3f} s" for a, b in wins) + f" ({summary['weights']['objective_m']:.5f} m), "
+        f"then refined in the loop on the calibrated feet (popsize {tw.popsize}, generations "
+        f"{tw.generations}, evaluations {tw.evaluations})",
+        f"in-loop objective: {tw.start_cost:.4f} -> {tw.cost:.4f}"])
+    plot_convergence(out / "convergence_weights_loop.png", history_rows(tw.optimize.history),
+                     "in-loop cost (-)", title="Case-2 weights refined in the loop (CMA-ES)")
+    summary["weights_loop"] = {**tw.summary(), "weights": dict(zip(subject.model.coord_names, map(float, tw.weights))),
+                               "windows_s": [list(w) for w in wins]}
+    a, b = tw.start_metrics[0], tw.metrics[0]
+    rep.info(f"  weights in the loop: objective {tw.start_cost:.2f} → {tw.cost:.2f}; case 2 on "
+             f"{wins[0][0]:.3f}–{wins[0][1]:.3f} s: RMSE {100 * a['rmse_m']:.2f} → {100 * b['rmse_m']:.2f} cm, "
+             f"vertical GRF {a['vertical_pct_bw']:.1f} → {b['vertical_pct_bw']:.1f} % BW; "
+             f"{tw.evaluations} simulations in {tw.wall_s:.1f} s")
+    return tw.weights

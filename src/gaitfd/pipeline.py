@@ -10,7 +10,8 @@ from pathlib import Path
 
 from . import results
 from .calibration_stages import (  # noqa: F401  (tuning_windows: part of the API)
-    _progress_logging, calibrate_feet_stage, loop_feet_stage, tune_weights_stage, tuning_windows,
+    _progress_logging, calibrate_feet_stage, loop_feet_stage, loop_weights_stage, tune_weights_stage,
+    tuning_windows,
 )
 from .errors import UserError
 
@@ -106,7 +107,8 @@ def cmd_tune_weights(args, rep) -> int:
 
 
 def cmd_run(args, rep) -> int:
-    """The whole pipeline: inverse → feet (GA) → weights (CMA-ES) → cases → report."""
+    """The whole pipeline: inverse → feet (GA) → weights (CMA-ES) → feet in the loop → weights in the
+    loop → cases → report."""
     t0 = time.perf_counter()
     out = out_dir(args)
     trial, checked = load_checked(args, rep)
@@ -117,12 +119,14 @@ def cmd_run(args, rep) -> int:
     weights = tune_weights_stage(args, rep, out, subject, inv, feet, extra)
     if args.feet_method == "loop":
         feet = loop_feet_stage(args, rep, out, subject, inv, feet, weights, extra)
+        weights = loop_weights_stage(args, rep, out, subject, inv, feet, weights, extra)
     settings = {"cases": args.cases, "step_ms": args.step_ms, "seed": args.seed, "workers": args.workers,
                 "case3_grf_weights": list(args.case3_grf_weights or ()) or "derived",
                 "case1_outputs": args.case1_outputs,
                 "scheduler": args.scheduler,
                 "feet": "calibrated in this run: " + ("GA, then in the loop (CMA-ES)" if args.feet_method == "loop" else "GA (the paper)"),
-                "weights": "tuned (CMA-ES) in this run", "gains": {"cp": 1e3, "cv": 2 * 1e3 ** 0.5, "kp": 1e3},
+                "weights": "tuned (CMA-ES) in this run" + (", then refined in the loop" if args.feet_method == "loop" else ""),
+                "gains": {"cp": 1e3, "cv": 2 * 1e3 ** 0.5, "kp": 1e3},
                 "trial_file": str(trial.spec.path)}
     code = simulate_all(args, rep, out, subject, inv, feet, weights, settings, extra, write_calibration=False)
     rep.info(f"gaitfd run: {time.perf_counter() - t0:.0f} s in all")

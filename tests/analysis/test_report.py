@@ -181,3 +181,19 @@ def test_numbers_units_and_labels():
     assert qty(12.54, "% BW") == "12.5 % BW" and qty(None, "N") == "—" and qty(1.5, "deg", 2) == "1.5°"
     assert label("r_knee") == "Right knee" and label("l_hip_moment") == "Left hip"
     assert label("x") == "Hip x (forward)" and label("trunk") == "Trunk angle" and label("l") == "Left foot"
+
+
+def test_the_weights_the_cases_ran_with_are_the_refined_ones_when_refined(tmp_path):
+    s = json.loads(json.dumps(SUMMARY))
+    s["weights"] = {"weights": {"x": 0.55, "r_knee": 15.1}, "objective_m": 0.0195, "uniform_objective_m": 0.0243,
+                    "evaluations": 480, "wall_s": 60.3}
+    text = _visible(_html(write_report(tmp_path / "r.html", "t", s, [])))
+    assert "Case-2 weights" in text and "refined in the loop" not in text
+    s["weights_loop"] = {"weights": {"x": 0.61, "r_knee": 12.4}, "start_objective": 6.89, "objective": 5.50,
+                         "evaluations": 240, "wall_s": 19.0}
+    (tmp_path / "r.html").unlink()
+    text = _visible(_html(write_report(tmp_path / "r.html", "t", s, [])))
+    text = text[text.index("Case-2 weights (CMA-ES)"):]
+    row = re.search(r"Right knee\s+(\S+)\s+(\S+)", text)
+    assert row and row.groups() == ("15.1", "12.4")             # tuned, then refined (used)
+    assert "refined in the loop (used)" in text and "6.89" in text and "5.50" in text and "19.0 s" in text

@@ -35,3 +35,19 @@ def serial_weights(tmp_path_factory) -> tuple[bytes, float]:
     _, err = p.communicate(timeout=600)
     assert p.returncode == 0, err
     return (out / "weights.toml").read_bytes(), time.perf_counter() - t0
+
+
+@pytest.fixture(scope="module")
+def problem(subject_inverse):
+    """(model, reference, plates' (fx, fy) per foot on its grid (n, 2, 2)): the shipped trial's
+    first 0.3 s of the window, for the in-loop objectives."""
+    import numpy as np
+
+    from gaitfd.simulate import build_reference
+
+    subject, inv = subject_inverse
+    w0 = subject.window[0]
+    ref = build_reference(subject, inv, (w0, w0 + 0.3), 1e-3)
+    meas = np.stack([np.column_stack([np.interp(ref.t, inv.time, inv.measured[f][:, c]) for c in (0, 1)])
+                     for f in ("r", "l")], axis=1)
+    return subject.model, ref, meas

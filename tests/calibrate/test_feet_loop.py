@@ -6,21 +6,10 @@ import pytest
 from gaitfd.calibrate.feet_loop import (FAIL_BASE, LOWER_MM, MU_RANGE, UPPER_MM, LoopFeetObjective, bounds,
                                         calibrate_feet_loop, feet_from_x)
 from gaitfd.contact.foot import Feet, FootShape, default_feet
-from gaitfd.simulate import build_reference
 
 
 def _raised(feet: Feet, dy: float) -> Feet:
     return Feet(FootShape(feet.r.x, feet.r.y + dy), FootShape(feet.l.x, feet.l.y + dy), feet.params)
-
-
-@pytest.fixture(scope="module")
-def problem(subject_inverse):
-    subject, inv = subject_inverse
-    w0 = subject.window[0]
-    ref = build_reference(subject, inv, (w0, w0 + 0.3), 1e-3)
-    meas = np.stack([np.column_stack([np.interp(ref.t, inv.time, inv.measured[f][:, c]) for c in (0, 1)])
-                     for f in ("r", "l")], axis=1)
-    return subject.model, ref, meas
 
 
 def test_the_design_vector_maps_onto_soles_and_contact_law(problem):

@@ -50,12 +50,14 @@ CAPTIONS = {
     "convergence_feet_loop": "Feet calibrated in the loop (CMA-ES on simulated case-2 runs): best and "
                              "mean cost per generation, best so far.",
     "convergence_weights": "Case-2 weights (CMA-ES): best and mean objective per generation, best so far.",
+    "convergence_weights_loop": "Case-2 weights refined in the loop (CMA-ES on the in-loop cost, the "
+                                "calibrated feet fixed): best and mean cost per generation, best so far.",
 }
 _SECTION_FIGURES = {"headline": ("walk",), "base": ("base_coordinates",),
                     "angles": ("r_hip_angle", "stick_figures"), "grf": ("grf", "l_normal_force"),
                     "ik": ("joint_angles",), "id": ("joint_moments",),
                     "residuals": ("grf_measured_consistent",), "feet": ("feet_boundaries", "convergence_feet", "convergence_feet_loop"),
-                    "weights": ("convergence_weights",)}
+                    "weights": ("convergence_weights", "convergence_weights_loop")}
 
 _CSS = """
 body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; margin: 1.5em auto;

@@ -164,12 +164,22 @@ def calibration_sections(figs: dict, summary: Mapping, pair) -> str:
         parts.append("<h2>Feet</h2>" + pair(figs, "feet", numbers))
     w = summary.get("weights")
     if isinstance(w, Mapping) and w:
-        rows = [[label(n), number(v)] for n, v in (w.get("weights") or {}).items()]
-        numbers = table(["output", "weight"], rows, caption="Case-2 weights (CMA-ES)")
+        wl = summary.get("weights_loop")
+        wl = wl if isinstance(wl, Mapping) and wl else None
+        refined = (wl or {}).get("weights") or {}
+        rows = [[label(n), number(v)] + ([number(refined.get(n))] if wl else [])
+                for n, v in (w.get("weights") or {}).items()]
+        numbers = table(["output", "weight"] + (["refined in the loop (used)"] if wl else []), rows,
+                        caption="Case-2 weights (CMA-ES)")
         numbers += table(["objective", ""], [["Tuned", qty(w.get("objective_m"), "cm", 3, 100)],
                                              ["Uniform weights", qty(w.get("uniform_objective_m"), "cm", 3, 100)],
                                              ["Simulations", w.get("evaluations")],
                                              ["Wall time", qty(w.get("wall_s"), "s")]])
+        if wl:
+            numbers += table(["refined in the loop (the in-loop cost, the feet fixed)", ""],
+                             [["Start (tuned weights)", number(wl.get("start_objective"))],
+                              ["Refined", number(wl.get("objective"))],
+                              ["Simulations", wl.get("evaluations")], ["Wall time", qty(wl.get("wall_s"), "s")]])
         parts.append("<h2>Case-2 weights</h2>" + pair(figs, "weights", numbers))
     return "".join(parts)
 

@@ -115,15 +115,17 @@ class LoopFeetObjective:
     def metrics(self, x, i: int) -> dict:
         """rmse_m, vertical/horizontal GRF RMSE (% BW), completed, the fraction of the window left."""
         feet = feet_from_x(self.start, x)
-        return self._metrics(simulate_case(self.model, self.refs[i], feet, 2, self.weights, warmup=False), i, feet)
+        return self.run_metrics(simulate_case(self.model, self.refs[i], feet, 2, self.weights, warmup=False), i, feet)
 
     def metrics_all(self, x) -> list[dict]:
         """:meth:`metrics` of every window (a window that starts another simulated once)."""
         feet = feet_from_x(self.start, x)
         runs = simulate_windows(self.model, self.refs, feet, 2, self.weights, warmup=False)
-        return [self._metrics(res, i, feet) for i, res in enumerate(runs)]
+        return [self.run_metrics(res, i, feet) for i, res in enumerate(runs)]
 
-    def _metrics(self, res, i: int, feet) -> dict:
+    def run_metrics(self, res, i: int, feet) -> dict:
+        """The metrics of one simulated case-2 run ``res`` on reference i (soles ``feet``): see
+        :meth:`metrics`."""
         ref, meas = self.refs[i], self.measured[i]
         n = res.traj.t.shape[0]
         err = res.wrench[:, :, :2] - meas[:n]

@@ -141,7 +141,8 @@ def rebuild_report(out: Path, figures: bool = True) -> Path:
             figs.append(out / name)
     if (out / "reference_kinematics.sto").exists():
         figs = make_figures(out) + figs
-    for name in ("convergence_weights.png", "convergence_feet.png", "convergence_feet_loop.png"):
+    for name in ("convergence_weights.png", "convergence_weights_loop.png", "convergence_feet.png",
+                 "convergence_feet_loop.png"):
         if (out / name).exists():
             figs.append(out / name)
     settings = summary.get("settings", {})
