@@ -169,7 +169,7 @@ def calibration_sections(figs: dict, summary: Mapping, pair) -> str:
         refined = (wl or {}).get("weights") or {}
         rows = [[label(n), number(v)] + ([number(refined.get(n))] if wl else [])
                 for n, v in (w.get("weights") or {}).items()]
-        numbers = table(["output", "weight"] + (["refined in the loop (used)"] if wl else []), rows,
+        numbers = table(["output", "tuned" if wl else "weight"] + (["refined in the loop (used)"] if wl else []), rows,
                         caption="Case-2 weights (CMA-ES)")
         numbers += table(["objective", ""], [["Tuned", qty(w.get("objective_m"), "cm", 3, 100)],
                                              ["Uniform weights", qty(w.get("uniform_objective_m"), "cm", 3, 100)],

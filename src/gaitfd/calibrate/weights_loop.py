@@ -4,11 +4,10 @@ feet fixed, so the weights that were tuned for tracking alone, on the GA's feet,
 simulated reactions and contact timing of the feet they will run with.
 
 Design variables: the 14 log-weights from the tuned ones (σ0 = SIGMA0 in log units, within the
-tuning's bounds ±ln 100, normalised to a geometric mean of 1 as there; ``weights`` should have a
-geometric mean of 1, as the tuning's have). Objective: the mean over
-the tuning windows of ``LoopFeetObjective.cost`` (tracking, vertical and horizontal GRF, simulated
-contact timing; the replayed terms are left out: they depend on the soles only). The start is kept
-if nothing beats it. Deterministic: same seed, same weights.
+tuning's bounds ±ln 100, normalised to a geometric mean of 1 as there, as the tuned ones are).
+Objective: the mean over the tuning windows of ``LoopFeetObjective.cost`` (tracking, vertical and
+horizontal GRF, simulated contact timing; the replayed terms are left out: they depend on the soles
+only). The start is kept if nothing beats it. Deterministic: same seed, same weights.
 """
 
 from __future__ import annotations
