@@ -127,3 +127,28 @@ def test_sigint_reaches_a_background_run(tmp_path):
     assert proc.returncode == EXIT_INTERRUPTED, f"exit {proc.returncode}:\n{before}{after}"
     assert_one_interrupt_line(after)
     assert_complete(out)
+
+
+def test_resource_warnings_are_not_the_users_but_other_warnings_are(tmp_path):
+    """A file left open (an import cut short by SIGINT leaves one) is not reported; a warning the
+    run raises is, on one 'gaitfd: warning:' line."""
+    code = """
+import gc, sys, warnings
+from gaitfd import cli
+
+def leaky(args, rep):
+    open(sys.argv[1])
+    gc.collect()
+    warnings.warn("a note for the user")
+    return 0
+
+cli.COMMANDS["inverse"] = leaky
+sys.exit(cli.main(["inverse", "--out", sys.argv[2]]))
+"""
+    (tmp_path / "f.txt").write_text("x")
+    p = subprocess.run([sys.executable, "-c", code, str(tmp_path / "f.txt"), str(tmp_path / "o")],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    text = p.stdout + p.stderr
+    assert "unclosed file" not in text and "ResourceWarning" not in text, text
+    assert "gaitfd: warning: a note for the user" in text, text

@@ -276,6 +276,8 @@ def main(argv=None) -> int:
         debug = getattr(args, "debug", False)
         if not debug:
             warnings.simplefilter("default")
+            # Python's own resource hygiene (e.g. a file an import had open when SIGINT came): not the user's
+            warnings.simplefilter("ignore", ResourceWarning)
             warnings.showwarning = lambda msg, *a, **k: rep.info(f"gaitfd: warning: {msg}")
         return COMMANDS[args.command](args, rep)
     except KeyboardInterrupt:
