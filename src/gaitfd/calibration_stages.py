@@ -121,18 +121,19 @@ def tune_weights_stage(args, rep, out: Path, subject, inv, feet, summary: dict):
     return tw.weights
 
 
-def loop_objective(subject, inv, feet, weights):
+def loop_objective(subject, inv, feet, weights, windows, replay: bool = True):
     """The in-loop objective (gaitfd.calibrate.feet_loop) from ``feet`` with case-2 ``weights`` on
-    the tuning windows, against the plates, with the captured motion's replay."""
+    ``windows`` (s), against the plates; with the captured motion's replay when ``replay`` (the
+    soles' terms: the weights' refinement, whose soles are fixed, has no use for them)."""
     from .analysis.contact_timing import replay_inputs
     from .calibrate.feet_loop import LoopFeetObjective
     from .simulate import build_reference
 
-    refs = [build_reference(subject, inv, w, 1e-3) for w in tuning_windows(subject)]
+    refs = [build_reference(subject, inv, w, 1e-3) for w in windows]
     meas = [np.stack([np.column_stack([np.interp(r.t, inv.time, inv.measured[f][:, c]) for c in (0, 1)])
                       for f in ("r", "l")], axis=1) for r in refs]
     return LoopFeetObjective(subject.model, feet, refs, meas, weights,
-                             replay=replay_inputs(subject, inv.time, inv.measured))
+                             replay=replay_inputs(subject, inv.time, inv.measured) if replay else None)
 
 
 def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: dict):
@@ -147,7 +148,7 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
     wins = tuning_windows(subject)
     rep.info(f"calibrating feet in the loop: CMA-ES (pycma), {GENERATIONS} generations × {POPSIZE}, seed "
              f"{args.seed}, simulated case 2 against the plates on " + ", ".join(f"{a:.3f}–{b:.3f} s" for a, b in wins))
-    obj = loop_objective(subject, inv, feet, weights)
+    obj = loop_objective(subject, inv, feet, weights, wins)
     cal = calibrate_feet_loop(obj, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
                               checkpoint=out / FEET_LOOP_CHECKPOINT, resume=args.resume,
                               progress=rep.tty and not rep.quiet)
@@ -180,12 +181,12 @@ def loop_weights_stage(args, rep, out: Path, subject, inv, feet, weights, summar
     _progress_logging(rep)
     rep.info(f"refining case-2 weights in the loop: CMA-ES (pycma), {GENERATIONS} generations × {POPSIZE}, "
              f"seed {args.seed}, the in-loop objective with the calibrated feet")
-    obj = LoopWeightsObjective(loop_objective(subject, inv, feet, weights), feet)
+    wins = tuning_windows(subject)
+    obj = LoopWeightsObjective(loop_objective(subject, inv, feet, weights, wins, replay=False), feet)
     tw = refine_weights_loop(obj, weights, GENERATIONS, POPSIZE, seed=args.seed, workers=args.workers,
                              scheduler=args.scheduler,
                              checkpoint=out / WEIGHTS_LOOP_CHECKPOINT, resume=args.resume,
                              progress=rep.tty and not rep.quiet)
-    wins = tuning_windows(subject)
     write_weights_toml(out / "weights.toml", tw.weights, comments=[
         f"tuned by gaitfd run (CMA-ES, pycma, seed {tw.seed}): point RMSE over "
         + ", ".join(f"{a:.3f}–{b:.3f} s" for a, b in wins) + f" ({summary['weights']['objective_m']:.5f} m), "
