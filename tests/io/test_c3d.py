@@ -145,9 +145,14 @@ def test_subject_prefix_is_dropped(tmp_path):
     two = write_c3d(tmp_path / "two.c3d", ("Bob:RHEE", "Ann:LHEE", "Bob:LAnkleAngles"))
     with pytest.raises(UserError, match=r"two\.c3d.*2 subject prefixes \(Ann:, Bob:\)"):
         read_c3d(two, plate_feet={"r": [0, 2], "l": 1})
-    clash = write_c3d(tmp_path / "clash.c3d", ("Bob:RHEE", "RHEE", "Bob:LAnkleAngles"))
-    with pytest.raises(UserError, match="duplicate marker labels once the subject prefix is dropped: RHEE"):
-        read_c3d(clash, plate_feet={"r": [0, 2], "l": 1})
+    # a label twice (once the prefix is dropped): the point captured in more frames is kept, and
+    # the reader says which (the second point has a 3-frame gap)
+    clash = write_c3d(tmp_path / "clash.c3d", ("RHEE", "Bob:RHEE", "Bob:LAnkleAngles"))
+    markers, _ = read_c3d(clash, plate_feet={"r": [0, 2], "l": 1})
+    assert markers.names == ("RHEE",)
+    np.testing.assert_allclose(markers.marker("RHEE"), read_c3d(path, plate_feet={"r": [0, 2], "l": 1})[0].marker("RHEE"))
+    (name, note), = markers.filled
+    assert name == "RHEE" and "2 points are labelled 'RHEE'; using point 1, 50 frames, not point 2, 47 frames" in note
 
 
 @pytest.mark.filterwarnings("ignore:.*LHEE")
@@ -294,3 +299,16 @@ def test_mass_and_height_from_the_c3d(tmp_path):
     with pytest.raises(UserError) as e:
         load_trial(load_trial_spec(trial_file))
     assert e.value.where.endswith("trial.toml: mass_kg") and "PROCESSING:Bodymass" in e.value.what
+
+
+def test_duplicate_labels_keep_the_point_captured_longest():
+    """Old Vicon files label medial markers like lateral ones (told apart by DESCRIPTIONS only)."""
+    from gaitfd.io.data import drop_duplicate_markers
+
+    xyz = np.ones((10, 3, 3))
+    xyz[:4, 0] = np.nan  # the first RKNE is missing in 4 frames
+    xyz[:, 2] = 2.0
+    names, out, notes = drop_duplicate_markers(["RKNE", "LKNE", "RKNE"], xyz, "g.c3d", ["R.Knee", "L.Knee", "R.Knee.Medial"])
+    assert names == ["RKNE", "LKNE"] and (out[:, 0] == 2.0).all()
+    assert notes == [("RKNE", "g.c3d: 2 points are labelled 'RKNE'; using point 3 ('R.Knee.Medial'), 10 frames, "
+                              "not point 1 ('R.Knee'), 6 frames")]

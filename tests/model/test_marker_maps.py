@@ -306,9 +306,17 @@ def isb_markers():
     return out
 
 
-@pytest.mark.parametrize("case", ["pig_full", "pig_lower", "cgm_virtual", "isb"])
+def helen_hayes_markers():
+    """Plug-in Gait's ancestor (Vicon Clinical Manager): one sacral marker VSAC, shank wands."""
+    out = {k: v for k, v in pig_markers(lower_only=True).items() if k[1:] not in ("PSI", "TIB")}
+    out.update({"VSAC": [-0.07, 1.03, 0.0], "RSHA": [0.05, 0.30, 0.13], "LSHA": [0.05, 0.30, -0.13]})
+    return out
+
+
+@pytest.mark.parametrize("case", ["pig_full", "pig_lower", "cgm_virtual", "isb", "helen_hayes"])
 def test_shipped_maps_resolve_on_their_marker_sets(case):
     names = {"pig_full": pig_markers(), "pig_lower": pig_markers(lower_only=True), "isb": isb_markers(),
+             "helen_hayes": helen_hayes_markers(),
              "cgm_virtual": {**pig_markers(lower_only=True), "RKJC": [0.05, 0.52, 0.09], "LKJC": [0.05, 0.52, -0.09],
                              "RAJC": [0.03, 0.08, 0.08], "LAJC": [0.03, 0.08, -0.08]}}[case]
     data = md(names, name="walk.c3d")
@@ -317,6 +325,7 @@ def test_shipped_maps_resolve_on_their_marker_sets(case):
     assert len(mmap.landmarks) == (18 if full else 11) and missing_segments(mmap) == (
         [] if full else ["head", "r_upper_arm", "r_forearm", "l_upper_arm", "l_forearm"])
     assert mmap.landmarks["r_hip"].static["method"] == "harrington"
+    assert mmap.landmarks["r_hip"].static.get("sacral") == (["VSAC"] if case == "helen_hayes" else None)
     assert mmap.landmarks["neck"].static.get("method", "mid") == ("mid" if full else "above_hips")
     assert mmap.landmarks["r_knee"].static["mid"] == (["RKJC"] if case == "cgm_virtual" else
                                                       ["R_FLE"] if case == "isb" else ["RKNE"])

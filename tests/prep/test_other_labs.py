@@ -138,6 +138,20 @@ def test_window_is_the_first_fully_measured_cycle_of_either_foot():
     assert (w.start_s, w.end_s) == pytest.approx((1.2, 2.3)) and "right" in w.reason and not w.warning
 
 
+def test_window_does_not_start_while_the_trailing_foot_pushes_off_the_plates():
+    t = np.arange(0, 3.0, 0.01)
+    # the left foot's kinematic stance 0.54–1.13 is on no plate; the right lands on one at 1.09,
+    # 40 ms before that stance ends (the plate's toe-off would come later still)
+    down = {"r": ((t >= 1.04) & (t <= 1.65)) | (t >= 2.05), "l": ((t >= 0.54) & (t <= 1.13)) | ((t >= 1.56) & (t <= 2.18))}
+    loaded = {"r": (t >= 1.09) & (t <= 1.68), "l": (t >= 1.59) & (t <= 2.18)}
+    w = choose_window(t, down, loaded, np.ones(t.size, bool), {"r": (1.09,), "l": (1.59,)}, 0.0, 2.99)
+    # not the right cycle 1.09–2.05: the left foot's last 40 ms of stance are unmeasured there
+    assert (w.start_s, w.end_s) == pytest.approx((1.59, 2.05)) and "no complete gait cycle" in w.warning
+    # the old 50 ms allowance at a contact's end took that cycle
+    w = choose_window(t, down, loaded, np.ones(t.size, bool), {"r": (1.09,), "l": (1.59,)}, 0.0, 2.99, end_edge_s=0.05)
+    assert (w.start_s, w.end_s) == pytest.approx((1.09, 2.05))
+
+
 def test_window_falls_back_to_the_longest_measured_stretch_with_a_warning():
     t = np.arange(0, 1.7, 0.005)
     hs = {"r": [-0.4, 0.534], "l": [0.05, 1.019]}  # the right foot stands off the plates at first

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import FootWrench, ForceData, MarkerData, marker_labels
+from gaitfd.io.data import FootWrench, ForceData, MarkerData, drop_duplicate_markers, marker_labels
 from gaitfd.io.trc import MAX_GAP_FRAMES, fill_marker_gaps, length_scale
 
 #: C3D lab vector -> gaitfd/OpenSim vector, per vertical axis: new = R @ old.
@@ -138,7 +138,7 @@ def _markers(c3d, path: Path, rot: np.ndarray, max_gap_frames: int) -> MarkerDat
     keep = [i for i, name in enumerate(labels) if name and name not in skip]
     if not keep:
         raise UserError(path, "no markers (POINT:LABELS is empty)")
-    names = marker_labels([labels[i] for i in keep], path)
+    names = marker_labels([labels[i] for i in keep], path, duplicates_ok=True)
     units = _value(point, "UNITS")
     if units is None or not str(units).strip():
         raise UserError(path, "POINT:UNITS is missing", "the C3D file must state mm or m")
@@ -154,7 +154,9 @@ def _markers(c3d, path: Path, rot: np.ndarray, max_gap_frames: int) -> MarkerDat
     if n == 0:
         raise UserError(path, "no frames")
     time = np.arange(n) / rate
-    filled: list = []
+    descriptions = _labels(point, "DESCRIPTIONS")
+    names, xyz, filled = drop_duplicate_markers(names, xyz, path, [descriptions[i] if i < len(descriptions) else ""
+                                                                   for i in keep])
     xyz = fill_marker_gaps(time, names, xyz * scale, where=path, max_gap_frames=max_gap_frames, report=filled)
     xyz = xyz @ rot.T
     return MarkerData(time=time, names=tuple(names), xyz=xyz, rate_hz=rate, source=path, filled=tuple(filled),

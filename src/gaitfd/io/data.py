@@ -11,12 +11,12 @@ import numpy as np
 from gaitfd.errors import UserError
 
 
-def marker_labels(names, where) -> list[str]:
+def marker_labels(names, where, duplicates_ok: bool = False) -> list[str]:
     """Marker labels without a subject prefix (Vicon Nexus writes ``Subject:LASI``).
 
     Labels with one common ``prefix:`` lose it; unprefixed labels (unlabelled ``*12`` markers) stay.
-    Several subjects' prefixes, or a stripped label that clashes with another, are an error naming
-    ``where``, as are duplicate labels.
+    Several subjects' prefixes are an error naming ``where``, as are duplicate labels (also after
+    the prefix is dropped) unless ``duplicates_ok`` (see :func:`drop_duplicate_markers`).
     """
     names = [str(n).strip() for n in names]
     prefixes = sorted({n.rsplit(":", 1)[0] for n in names if ":" in n})
@@ -26,10 +26,35 @@ def marker_labels(names, where) -> list[str]:
                         "export the trial with one subject's markers")
     out = [n.rsplit(":", 1)[1] if ":" in n else n for n in names]
     dup = sorted({n for n in out if n and out.count(n) > 1})
-    if dup:
+    if dup and not duplicates_ok:
         why = " once the subject prefix is dropped" if prefixes else ""
         raise UserError(where, f"duplicate marker labels{why}: {', '.join(dup)}")
     return out
+
+
+def drop_duplicate_markers(names: list[str], xyz: np.ndarray, where, descriptions=None):
+    """(names, xyz, notes) with one trajectory per label: of the points sharing a label (old Vicon
+    files label the medial knee and ankle markers like the lateral ones, told apart only by
+    POINT:DESCRIPTIONS), the first of those captured in the most frames. ``xyz`` (n, nm, 3), NaN
+    or (0, 0, 0) where missing; ``notes`` (label, message) per label, naming the points dropped."""
+    keep, notes = [], []
+    for i, n in enumerate(names):
+        same = [k for k, m in enumerate(names) if m == n]
+        if len(same) == 1:
+            keep.append(i)
+            continue
+        if i != same[0]:
+            continue
+        frames = [int((np.isfinite(xyz[:, k, 0]) & np.any(xyz[:, k] != 0.0, axis=1)).sum()) for k in same]
+        best = same[int(np.argmax(frames))]
+        keep.append(best)
+
+        def what(k):
+            d = descriptions[k].strip() if descriptions is not None and k < len(descriptions) else ""
+            return f"point {k + 1}" + (f" ({d!r})" if d else "") + f", {frames[same.index(k)]} frames"
+        notes.append((n, f"{where}: {len(same)} points are labelled {n!r}; using {what(best)}, not "
+                         + ", ".join(what(k) for k in same if k != best)))
+    return [names[i] for i in keep], xyz[:, keep, :], notes
 
 
 @dataclass(frozen=True)
@@ -37,7 +62,8 @@ class MarkerData:
     """Marker trajectories.
 
     time (n,) s; names (nm,); xyz (n, nm, 3) m, NaN where a marker is missing; rate_hz; source file;
-    filled: (marker, message) for each marker whose short gaps the reader filled; stated: what the
+    filled: (marker, message) for what the reader did to a marker (short gaps filled, a duplicate
+    label's other points dropped), reported when the marker map uses that marker; stated: what the
     file says about its subject ("mass_kg", "height_m": a C3D's PROCESSING Bodymass and Height).
     """
 

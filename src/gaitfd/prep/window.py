@@ -5,7 +5,12 @@ ground: a foot is down while its heel or toe landmark is within ``above_m`` of t
 stance height (its median over the frames where it moves slowly) and moves slowly (overground
 frame). A time is
 *measured* when every foot that is down there has force data showing it loaded, allowing
-``edge_s`` at each end of a kinematic contact (markers and plates disagree by a few frames).
+``start_edge_s`` at the start of a kinematic contact (the heel marker comes within reach of the
+ground 15–50 ms before the plate reads 20 N) and ``end_edge_s`` at its end (the kinematic contact
+ends up to 35 ms *before* the plate's toe-off, so a trailing foot off the plates still pushes
+then: a 50 ms allowance there let a window start at a heel strike 50 ms before the other foot,
+on no plate, left the ground by its kinematics; the plates weighed that subject 12 % light and
+inverse dynamics left a base residual of 28 % BW).
 
 The window is the first complete gait cycle of either foot (heel strike → the same foot's next heel
 strike, with a toe-off between) that is measured throughout; heel strikes are the plates' where a
@@ -89,7 +94,8 @@ def _heel_strikes(time, down, force_hs, tol_s=0.08):
 
 def choose_window(time: np.ndarray, down: dict[str, np.ndarray], loaded: dict[str, np.ndarray],
                   known: np.ndarray, force_hs: dict[str, tuple[float, ...]],
-                  t_lo: float, t_hi: float, edge_s: float = 0.05, end_slack_s: float = 0.04,
+                  t_lo: float, t_hi: float, start_edge_s: float = 0.05, end_edge_s: float = 0.02,
+                  end_slack_s: float = 0.04,
                   where: str = "window") -> WindowChoice:
     """The window (see the module notes). ``time`` (n,) marker times s; ``down[foot]`` kinematic
     contact (n,); ``loaded[foot]`` the plates show the foot loaded (n,); ``known`` (n,) force data
@@ -99,7 +105,7 @@ def choose_window(time: np.ndarray, down: dict[str, np.ndarray], loaded: dict[st
     bad = outside.copy()
     for f in FEET:
         for a, b in true_runs(down[f]):
-            core = (time >= time[a] + edge_s) & (time <= time[b - 1] - edge_s)
+            core = (time >= time[a] + start_edge_s) & (time <= time[b - 1] - end_edge_s)
             bad |= core & ~loaded[f]
     # a heel strike just past t_hi still closes a cycle (a foot landing on a plate its partner
     # stands on ends the forces there); the window then ends at t_hi
