@@ -20,7 +20,7 @@ from .model.markers import (
     MarkerMap, check_marker_data, check_up_axis, choose_marker_map, load_marker_map, match_marker_case,
     missing_segments, resolve_marker_map,
 )
-from .model.scaling import build_subject_model, foot_landmark_locals
+from .model.scaling import asymmetry_notes, build_subject_model, foot_landmark_locals
 from .model.segments import Model
 from .prep.heading import find_heading, rotate_forces, rotate_markers
 from .prep.mass import mass_check
@@ -339,6 +339,9 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
         warnings.warn(msg)
         notes.append(msg)
     markers = c.markers
+    for msg in asymmetry_notes(mlm, markers.source.name if markers.source else "the walk"):
+        warnings.warn(msg)
+        notes.append(msg)
     model, _ = build_subject_model(mmap, static, c.inputs.get("mass_check", {}).get("model_kg", spec.mass_kg),
                                    spec.sex, forces.ground_y_m, spec.height_m, name=spec.name, motion_lm=mlm,
                                    static_lm=slm)

@@ -45,6 +45,21 @@ def test_a_stance_missed_by_the_model_is_counted_and_the_window_bounds_events():
     assert contact_timing(t, model, meas, BW, window=(0.85, 1.5))["r"]["missed_events"] == 0
 
 
+def test_a_plate_ringing_about_the_threshold_at_toe_off_makes_one_event():
+    t = np.arange(0.0, 1.5, 1e-3)
+    meas = np.column_stack([_box(t, 0.2, 0.8), _box(t, 0.7, 1.3)])
+    model = meas.copy()
+    ring = (t >= 0.8) & (t < 0.812)
+    meas[ring, 0] = np.where((t[ring] * 1000).round() % 4 < 2, 20.0, 5.0)  # 14 N threshold, crossed 6 times
+    rep = contact_timing(t, model, meas, BW)
+    assert rep["r"]["toe_off_error_s"] == [pytest.approx(-0.010, abs=1.5e-3)] and rep["r"]["missed_events"] == 0
+    assert rep["holds"]
+    # a real second contact, 30 ms after the first ends, stays one of its own (the model misses its 2 events)
+    meas[ring, 0] = 0.0
+    meas[(t >= 0.83) & (t < 0.86), 0] = 100.0
+    assert contact_timing(t, model, meas, BW)["r"]["missed_events"] == 2
+
+
 def _rotated(model, z, p, eps, sign):
     c, s = np.cos(eps), np.sin(eps)
     z2 = z.copy()

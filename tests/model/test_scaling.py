@@ -138,3 +138,16 @@ def test_foot_landmarks_in_the_foot_frame():
     for s in "rl":
         np.testing.assert_allclose(loc[f"{s}_heel"], GEOM.heel, atol=1e-12)
         np.testing.assert_allclose(loc[f"{s}_toe"], GEOM.toe, atol=1e-12)
+
+
+def test_legs_of_different_lengths_are_warned_of():
+    from gaitfd.model.scaling import asymmetry_notes
+
+    lm = {"r_hip": [0, 1.0, 0.1], "r_knee": [0, 0.55, 0.1], "r_ankle": [0, 0.10, 0.1],
+          "l_hip": [0, 1.0, -0.1], "l_knee": [0, 0.54, -0.1], "l_ankle": [0, 0.05, -0.1]}
+    lm = {k: np.asarray(v, float) for k, v in lm.items()}
+    # thigh 0.45 / 0.46 m (2 %): fine; shank 0.45 / 0.49 m (9 %): fine
+    assert asymmetry_notes(lm, "walk.c3d") == []
+    lm["l_ankle"] = np.array([0, 0.03, -0.1])  # shank 0.51 m: 12.5 % longer than the right
+    (note,) = asymmetry_notes(lm, "walk.c3d")
+    assert note.startswith("walk.c3d: the right and left legs differ (shank 0.450 / 0.510 m (12 %), r / l)")

@@ -2,7 +2,8 @@
 
 Along a motion (the captured one in kinematic replay, or a simulated one) each foot is *in contact*
 where its normal force exceeds a threshold; the same threshold applied to the measured force gives
-the plates' contacts. Heel strikes (rises) and toe-offs (falls) of the measured record are matched
+the plates' contacts (breaks and blips shorter than 20 ms removed: plates ring about a low
+threshold). Heel strikes (rises) and toe-offs (falls) of the measured record are matched
 to the nearest model event of the same kind; the report gives their timing errors (s, model minus
 plates, so negative = early), the model events nothing measured matches, and the time the model is
 in contact while its plate reads zero (and the reverse).
@@ -13,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..contact.volumetric import contact_series
+from ..io.trc import true_runs
 
 FEET = ("r", "l")
 THRESHOLD_BW = 0.02   # contact: normal force above this fraction of body weight
@@ -38,6 +40,17 @@ def _edges(t: np.ndarray, on: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     d = np.diff(on.astype(np.int8))
     mid = 0.5 * (t[1:] + t[:-1])
     return mid[d > 0], mid[d < 0]
+
+
+def _debounce(t: np.ndarray, on: np.ndarray, min_s: float = TOLERANCE_S) -> np.ndarray:
+    """``on`` (n,) bool with breaks and blips shorter than ``min_s`` (s) removed: a plate's force
+    that rings about the threshold at a toe-off (a 47.5 kg subject's 9 N) makes one event, not five."""
+    on = on.copy()
+    for value in (False, True):  # bridge short breaks first, then drop short blips
+        for a, b in true_runs(on == value):
+            if 0 < a and b < on.size and t[b] - t[a - 1] < min_s:
+                on[a:b] = not value
+    return on
 
 
 def _match(measured: np.ndarray, model: np.ndarray, window) -> tuple[list, int]:
@@ -71,7 +84,7 @@ def contact_timing(t: np.ndarray, model_fn: np.ndarray, measured_fn: np.ndarray,
     worst = 0.0
     ok = True
     for k, f in enumerate(FEET):
-        on_m, on_s = measured_fn[:, k] > thr, model_fn[:, k] > thr
+        on_m, on_s = _debounce(t, measured_fn[:, k] > thr), model_fn[:, k] > thr
         (hs_m, to_m), (hs_s, to_s) = _edges(t, on_m), _edges(t, on_s)
         hs, extra_hs = _match(hs_m, hs_s, window)
         to, extra_to = _match(to_m, to_s, window)

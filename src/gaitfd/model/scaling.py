@@ -88,6 +88,27 @@ FOOT_M = (0.10, 0.35)
 ANKLE_M = (0.02, 0.20)
 
 
+ASYMMETRY = 0.10  # a segment whose right and left lengths differ by more than this fraction is warned of
+
+
+def asymmetry_notes(lm: dict[str, np.ndarray], source: str) -> list[str]:
+    """A warning (list of at most one) when a leg segment's (thigh, shank, foot) right and left
+    lengths (median landmark distance over ``lm``'s frames, m) differ by more than ``ASYMMETRY`` of
+    their mean: the planar model has one length per segment."""
+    off = []
+    for name, (a, b) in (("thigh", ("hip", "knee")), ("shank", ("knee", "ankle")), ("foot", ("heel", "toe"))):
+        if not all(f"{s}_{k}" in lm for s in "rl" for k in (a, b)):
+            continue
+        r, l = (float(np.nanmedian(np.linalg.norm(np.atleast_2d(lm[f"{s}_{a}"]) - np.atleast_2d(lm[f"{s}_{b}"]),
+                                                  axis=-1))) for s in "rl")
+        if abs(r - l) > ASYMMETRY * 0.5 * (r + l):
+            off.append(f"{name} {r:.3f} / {l:.3f} m ({200 * abs(r - l) / (r + l):.0f} %)")
+    if not off:
+        return []
+    return [f"{source}: the right and left legs differ ({', '.join(off)}, r / l): the model has one length "
+            "per segment, their mean, so each side's landmarks sit off it (check the markers' placement and labels)"]
+
+
 def check_geometry(lm: dict[str, np.ndarray], geom: HumanGeometry, ground_y: float,
                    height_m: float | None, source: str, motion_lm: dict[str, np.ndarray] | None = None) -> None:
     """Raise a ``UserError`` naming the landmark and the file when the subject's geometry is not a
