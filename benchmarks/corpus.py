@@ -2,7 +2,10 @@
 (minimal trial files into ../shared/data, written from the README alone), then one table.
 
     python benchmarks/corpus.py [--out out/corpus] [--only NAME ...] [--cases 1,2,3]
-                                [--friction viscous|stick-slip] [--seed N]
+                                [--friction viscous|stick-slip] [--seed N] [--extra]
+
+``--extra``: the trial files of benchmarks/extra/ instead (more labs' C3D walks, not in
+../shared: benchmarks/extra/README.md says where to get them).
 
 Prints the table (Markdown) and writes it to OUT/corpus.md, with OUT/corpus.json. A trial whose
 data folder is absent (no ../shared beside the repo) is listed as "data absent".
@@ -21,7 +24,9 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 
 
-def _trials() -> list[tuple[str, Path | None]]:
+def _trials(extra: bool = False) -> list[tuple[str, Path | None]]:
+    if extra:
+        return [(p.stem, p) for p in sorted((HERE / "extra").glob("*.toml"))]
     out: list[tuple[str, Path | None]] = [("subject01_walk (shipped)", None)]
     out += [(p.stem, p) for p in sorted((HERE / "corpus").glob("*.toml"))]
     return out
@@ -133,11 +138,12 @@ def main(argv=None) -> int:
     ap.add_argument("--friction", choices=("viscous", "stick-slip"), default=None,
                     help="passed to `gaitfd run` (default: its own)")
     ap.add_argument("--seed", type=int, default=0, help="passed to `gaitfd run`")
+    ap.add_argument("--extra", action="store_true", help="the trials of benchmarks/extra/ instead")
     args = ap.parse_args(argv)
     out_root = Path(args.out)
     out_root.mkdir(parents=True, exist_ok=True)
     rows = []
-    for name, trial in _trials():
+    for name, trial in _trials(args.extra):
         if args.only and name.split(" ")[0] not in args.only:
             continue
         if trial is not None and not _data_present(trial):

@@ -197,7 +197,8 @@ def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: 
         raise UserError(path, f"force platform {k} is not horizontal in the chosen frame",
                         "wrong vertical_axis? C3D labs are usually z up (vertical_axis = \"z\")")
     force = (np.asarray(pf["force"], dtype=float).T * fscale) @ rot.T
-    point = (np.asarray(pf["center_of_pressure"], dtype=float).T * pscale) @ rot.T
+    with np.errstate(invalid="ignore"):  # ezc3d's CoP is NaN where the plate is unloaded; replaced below
+        point = (np.asarray(pf["center_of_pressure"], dtype=float).T * pscale) @ rot.T
     torque = (np.asarray(pf["Tz"], dtype=float).T * fscale * pscale) @ rot.T
     centre = rot @ corners.mean(axis=0)
     baseline = unloaded_baseline(force[:, 1])
