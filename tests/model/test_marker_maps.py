@@ -250,7 +250,7 @@ def test_implausible_geometry_names_the_landmark_and_file(tmp_path, change, land
 
 
 def test_shipped_maps_load_and_parse_errors(tmp_path):
-    assert {"opensim-gait", "plug-in-gait", "isb-fullbody"} <= set(shipped_maps())
+    assert {"opensim-gait", "plug-in-gait", "isb-fullbody", "opensim-c3d"} <= set(shipped_maps())
     for name in shipped_maps():
         m = load_marker_map(name)
         assert {"r_hip", "l_hip"} <= set(m.landmarks)
@@ -313,22 +313,38 @@ def helen_hayes_markers():
     return out
 
 
-@pytest.mark.parametrize("case", ["pig_full", "pig_lower", "cgm_virtual", "isb", "helen_hayes"])
+def opensim_c3d_markers():
+    """OpenSim's C3D test walks: condyles, malleoli, CAL, MT1/MT2 (first and fifth metatarsal heads)."""
+    names = {"ASI": "ASI", "PSI": "PSI", "KNE": "LFC", "ANK": "LMAL", "HEE": "CAL"}
+    out = {}
+    for k, (x, y, z) in PIG_SIDE.items():
+        if k in names:
+            out["R" + names[k]], out["L" + names[k]] = [x, y, z], [x, y, -z]
+    for s, sgn in (("R", 1), ("L", -1)):
+        out[f"{s}MFC"], out[f"{s}MMAL"] = [0.05, 0.52, sgn * 0.04], [0.03, 0.08, sgn * 0.03]
+        out[f"{s}MT1"], out[f"{s}MT2"] = [0.15, 0.03, sgn * 0.06], [0.13, 0.03, sgn * 0.12]
+    out.update({k: list(v) for k, v in PIG_MID.items()})
+    return out
+
+
+@pytest.mark.parametrize("case", ["pig_full", "pig_lower", "cgm_virtual", "isb", "helen_hayes", "opensim_c3d"])
 def test_shipped_maps_resolve_on_their_marker_sets(case):
     names = {"pig_full": pig_markers(), "pig_lower": pig_markers(lower_only=True), "isb": isb_markers(),
-             "helen_hayes": helen_hayes_markers(),
+             "helen_hayes": helen_hayes_markers(), "opensim_c3d": opensim_c3d_markers(),
              "cgm_virtual": {**pig_markers(lower_only=True), "RKJC": [0.05, 0.52, 0.09], "LKJC": [0.05, 0.52, -0.09],
                              "RAJC": [0.03, 0.08, 0.08], "LAJC": [0.03, 0.08, -0.08]}}[case]
     data = md(names, name="walk.c3d")
-    mmap, notes = resolve_marker_map(load_marker_map("isb-fullbody" if case == "isb" else "plug-in-gait"), data, data)
+    name = {"isb": "isb-fullbody", "opensim_c3d": "opensim-c3d"}.get(case, "plug-in-gait")
+    mmap, notes = resolve_marker_map(load_marker_map(name), data, data)
     full = case in ("pig_full", "isb")
     assert len(mmap.landmarks) == (18 if full else 11) and missing_segments(mmap) == (
         [] if full else ["head", "r_upper_arm", "r_forearm", "l_upper_arm", "l_forearm"])
     assert mmap.landmarks["r_hip"].static["method"] == "harrington"
     assert mmap.landmarks["r_hip"].static.get("sacral") == (["VSAC"] if case == "helen_hayes" else None)
-    assert mmap.landmarks["neck"].static.get("method", "mid") == ("mid" if full else "above_hips")
+    assert mmap.landmarks["neck"].static.get("method", "mid") == ("mid" if full or case == "opensim_c3d" else "above_hips")
     assert mmap.landmarks["r_knee"].static["mid"] == (["RKJC"] if case == "cgm_virtual" else
-                                                      ["R_FLE"] if case == "isb" else ["RKNE"])
+                                                      ["R_FLE"] if case == "isb" else
+                                                      ["RLFC", "RMFC"] if case == "opensim_c3d" else ["RKNE"])
     model, geom = build_subject_model(mmap, data, 70.0, height_m=1.75)
     assert 0.40 < geom.thigh < 0.50 and 0.40 < geom.shank < 0.48
     assert 0.15 < geom.toe[0] - geom.heel[0] < 0.21   # heel to the metatarsal heads (the rigid foot ends there)
@@ -336,15 +352,16 @@ def test_shipped_maps_resolve_on_their_marker_sets(case):
 
 
 @pytest.mark.parametrize("case,expected", [("pig_full", "plug-in-gait"), ("pig_lower", "plug-in-gait"),
-                                           ("isb", "isb-fullbody"), ("opensim", "opensim-gait")])
+                                           ("isb", "isb-fullbody"), ("opensim", "opensim-gait"),
+                                           ("opensim_c3d", "opensim-c3d"), ("helen_hayes", "plug-in-gait")])
 def test_auto_map_picks_the_shipped_map_of_the_marker_set(case, expected):
     if case == "opensim":
         from gaitfd.io.trc import read_trc
         from gaitfd.io.trial import default_trial_path
         data = read_trc(default_trial_path().parent / "subject01_static.trc")
     else:
-        data = md({"pig_full": pig_markers(), "pig_lower": pig_markers(lower_only=True),
-                   "isb": isb_markers()}[case], name="walk.c3d")
+        data = md({"pig_full": pig_markers(), "pig_lower": pig_markers(lower_only=True), "isb": isb_markers(),
+                   "opensim_c3d": opensim_c3d_markers(), "helen_hayes": helen_hayes_markers()}[case], name="walk.c3d")
     mmap, note = choose_marker_map(data, data)
     assert mmap.name == expected and f"marker map: {expected}" in note
 

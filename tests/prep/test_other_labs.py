@@ -140,16 +140,29 @@ def test_window_is_the_first_fully_measured_cycle_of_either_foot():
 
 def test_window_does_not_start_while_the_trailing_foot_pushes_off_the_plates():
     t = np.arange(0, 3.0, 0.01)
-    # the left foot's kinematic stance 0.54–1.13 is on no plate; the right lands on one at 1.09,
-    # 40 ms before that stance ends (the plate's toe-off would come later still)
-    down = {"r": ((t >= 1.04) & (t <= 1.65)) | (t >= 2.05), "l": ((t >= 0.54) & (t <= 1.13)) | ((t >= 1.56) & (t <= 2.18))}
+    # the left foot's kinematic stance 0.54–1.07 is on no plate; the right lands on one at 1.09.
+    # A kinematic contact ends up to 35 ms before the foot leaves the ground, so the left foot may
+    # still push (unmeasured) then
+    down = {"r": ((t >= 1.04) & (t <= 1.65)) | (t >= 2.05), "l": ((t >= 0.54) & (t <= 1.07)) | ((t >= 1.56) & (t <= 2.18))}
     loaded = {"r": (t >= 1.09) & (t <= 1.68), "l": (t >= 1.59) & (t <= 2.18)}
-    w = choose_window(t, down, loaded, np.ones(t.size, bool), {"r": (1.09,), "l": (1.59,)}, 0.0, 2.99)
-    # not the right cycle 1.09–2.05: the left foot's last 40 ms of stance are unmeasured there
+    hs = {"r": (1.09,), "l": (1.59,)}
+    w = choose_window(t, down, loaded, np.ones(t.size, bool), hs, 0.0, 2.99)
     assert (w.start_s, w.end_s) == pytest.approx((1.59, 2.05)) and "no complete gait cycle" in w.warning
-    # the old 50 ms allowance at a contact's end took that cycle
-    w = choose_window(t, down, loaded, np.ones(t.size, bool), {"r": (1.09,), "l": (1.59,)}, 0.0, 2.99, end_edge_s=0.05)
-    assert (w.start_s, w.end_s) == pytest.approx((1.09, 2.05))
+    # the same left stance on a plate (loaded to 1.10, past its kinematic end): the left cycle
+    # 0.54–1.59 is measured, and so is the right one from 1.09
+    loaded["l"] |= (t >= 0.57) & (t <= 1.10)
+    w = choose_window(t, down, loaded, np.ones(t.size, bool), hs, 0.0, 2.99)
+    assert (w.start_s, w.end_s) == pytest.approx((0.54, 1.59)) and not w.warning
+    w = choose_window(t, down, loaded, np.ones(t.size, bool), hs, 0.6, 2.99)
+    assert (w.start_s, w.end_s) == pytest.approx((1.09, 2.05)) and not w.warning
+
+
+def test_a_stance_cut_by_the_records_start_counts_however_short():
+    t = np.arange(0, 1.0, 0.004)
+    heel = np.c_[np.where(t < 0.06, 0.0, 0.3 + 2 * (t - 0.06)), np.where(t < 0.06, 0.05, 0.2)]
+    assert foot_down(t, [heel])[:10].all()           # 60 ms of stance at the start: kept
+    mid = np.c_[np.where(np.abs(t - 0.5) < 0.03, 1.0, 0.3 + 2 * t), np.where(np.abs(t - 0.5) < 0.03, 0.05, 0.2)]
+    assert not foot_down(t, [np.r_[heel[:10], mid[10:]]])[100:150].any()  # 60 ms inside: dropped
 
 
 def test_window_falls_back_to_the_longest_measured_stretch_with_a_warning():

@@ -6,11 +6,12 @@ stance height (its median over the frames where it moves slowly) and moves slowl
 frame). A time is
 *measured* when every foot that is down there has force data showing it loaded, allowing
 ``start_edge_s`` at the start of a kinematic contact (the heel marker comes within reach of the
-ground 15–50 ms before the plate reads 20 N) and ``end_edge_s`` at its end (the kinematic contact
-ends up to 35 ms *before* the plate's toe-off, so a trailing foot off the plates still pushes
-then: a 50 ms allowance there let a window start at a heel strike 50 ms before the other foot,
-on no plate, left the ground by its kinematics; the plates weighed that subject 12 % light and
-inverse dynamics left a base residual of 28 % BW).
+ground 15–50 ms before the plate reads 20 N) and ``end_edge_s`` at its end. The kinematic contact
+ends 0–35 ms *before* the plate's toe-off (15 measured stances, 7 labs), so a stance off the
+plates counts as unmeasured until ``PUSH_OFF_S`` after its kinematic end: with a 50 ms allowance
+instead, a window started at a heel strike 50 ms before the other foot, on no plate, left the
+ground by its kinematics; the plates weighed that subject 12 % light and inverse dynamics left a
+base residual of 28 % BW.
 
 The window is the first complete gait cycle of either foot (heel strike → the same foot's next heel
 strike, with a toe-off between) that is measured throughout; heel strikes are the plates' where a
@@ -33,6 +34,7 @@ from gaitfd.io.trc import true_runs
 FEET = ("r", "l")
 SIDE = {"r": "right", "l": "left"}
 MIN_STRETCH_S = 0.3  # s: the shortest single-stance window the last fallback accepts
+PUSH_OFF_S = 0.04    # s: how long an unmeasured stance may go on pushing after its kinematic end
 
 
 @dataclass(frozen=True)
@@ -53,7 +55,8 @@ def foot_down(time: np.ndarray, points: list[np.ndarray], above_m: float = 0.025
     """(n,) bool: the foot is on the ground. ``points``: its heel/toe landmarks (n, 2 or 3) m,
     overground frame; a point is down while it moves slowly and is within ``above_m`` of its
     stance height (its median height over the slow frames). Breaks shorter than ``bridge_s`` are
-    bridged, runs shorter than ``min_s`` dropped."""
+    bridged, runs shorter than ``min_s`` dropped unless the record's ends cut them (the last 78 ms
+    of a stance at the start of the record count)."""
     down = np.zeros(time.size, bool)
     for p in points:
         y = p[:, 1]
@@ -71,7 +74,7 @@ def foot_down(time: np.ndarray, points: list[np.ndarray], above_m: float = 0.025
         if 0 < a and b < time.size and time[b] - time[a - 1] <= bridge_s:
             down[a:b] = True
     for a, b in true_runs(down):
-        if time[b - 1] - time[a] < min_s:
+        if 0 < a and b < time.size and time[b - 1] - time[a] < min_s:  # a run cut by the record stays
             down[a:b] = False
     return down
 
@@ -105,7 +108,8 @@ def choose_window(time: np.ndarray, down: dict[str, np.ndarray], loaded: dict[st
     bad = outside.copy()
     for f in FEET:
         for a, b in true_runs(down[f]):
-            core = (time >= time[a] + start_edge_s) & (time <= time[b - 1] - end_edge_s)
+            end = time[b - 1] + (PUSH_OFF_S if not loaded[f][b - 1] else -end_edge_s)
+            core = (time >= time[a] + start_edge_s) & (time <= end)
             bad |= core & ~loaded[f]
     # a heel strike just past t_hi still closes a cycle (a foot landing on a plate its partner
     # stands on ends the forces there); the window then ends at t_hi
