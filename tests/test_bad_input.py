@@ -207,7 +207,6 @@ CASES = [
     Case("trial_not_toml", T(lambda t: t.write_text('name = "walk\nmass_kg = [72.6\n')), "trial.toml"),
     Case("key_typo", toml("mass_kg = 72.6", "mass_kgs = 72.6"), "mass_kgs"),
     Case("key_typo_in_table", toml('start_s = "auto"', 'strat_s = "auto"'), "window.strat_s"),
-    Case("mass_missing", toml("mass_kg = 72.6", ""), "mass_kg"),
     Case("mass_wrong_type", toml("mass_kg = 72.6", 'mass_kg = "72.6 kg"'), "mass_kg"),
     Case("mass_zero", toml("mass_kg = 72.6", "mass_kg = 0"), "mass_kg"),
     Case("height_zero", toml("mass_kg = 72.6", "mass_kg = 72.6\nheight_m = 0"), "height_m"),

@@ -296,9 +296,8 @@ def test_mass_and_height_from_the_c3d(tmp_path):
     write_c3d(tmp_path / "walk.c3d")  # no PROCESSING group
     trial_file.write_text('name = "synthetic"\n[markers]\nfile = "walk.c3d"\n'
                           '[forces]\nplates = {r = [0, 2], l = 1}\n')
-    with pytest.raises(UserError) as e:
-        load_trial(load_trial_spec(trial_file))
-    assert e.value.where.endswith("trial.toml: mass_kg") and "PROCESSING:Bodymass" in e.value.what
+    trial = load_trial(load_trial_spec(trial_file))  # no mass anywhere: the plates will weigh the subject
+    assert trial.spec.mass_kg is None and trial.info == ()
 
 
 def test_duplicate_labels_keep_the_point_captured_longest():

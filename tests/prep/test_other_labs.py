@@ -223,3 +223,11 @@ def test_mass_check_warns_and_takes_the_plates_mass(synthetic):
     out = mass_check(spec, pf, (0.9, 2.2), notes[:0])
     assert out["model_kg"] == spec.mass_kg and "mass_kg kept" in out["note"]
     assert out["plates_kg"] == pytest.approx(weight, abs=0.01)
+    # no mass stated: the plates' weighing is the model's, over whole steps only
+    spec = SimpleNamespace(mass_kg=None, path=Path("t.toml"))
+    notes = []
+    out = mass_check(spec, pf, (1.3, 1.7), notes, whole_steps=(0.9, 2.2))
+    assert out["model_kg"] == pytest.approx(weight, abs=0.01) and out["stated_kg"] is None
+    assert "no body mass given: the plates weigh the subject" in notes[0]
+    with pytest.raises(UserError, match="missing, and the plates cannot weigh the subject"):
+        mass_check(spec, pf, (0.9, 2.2), [])

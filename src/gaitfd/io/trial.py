@@ -3,7 +3,7 @@
 Schema (every key optional unless marked *required*; paths are relative to the trial file)::
 
     name = "subject01_walk"          # required
-    mass_kg = 72.6                   # kg; required unless the C3D states it (PROCESSING:Bodymass)
+    mass_kg = 72.6                   # kg; a C3D's PROCESSING:Bodymass, else the plates' weighing, when not given
     height_m = 1.80                  # m; a C3D's PROCESSING:Height when not given
     sex = "male"                     # "male" (default) or "female" (selects de Leva's tables)
     [markers]
@@ -78,7 +78,7 @@ SCHEMA: dict = {
 class TrialSpec:
     """A validated trial file. Paths are absolute; ``None`` means "not given" / "auto".
 
-    mass_kg kg (None: from the C3D, set by :func:`load_trial`); height_m m or None; sex "male" |
+    mass_kg kg (None: from the C3D, set by :func:`load_trial`, else weighed by the plates); height_m m or None; sex "male" |
     "female"; marker_map: the map name or path as written ("auto" by default), marker_map_path:
     the map file (None for "auto"); vertical_axis: C3D lab up axis ("auto", "z", "y");
     forces_file None when the forces come from the markers' C3D; exactly one of external_loads /
@@ -224,7 +224,7 @@ def _subject_from_c3d(c: Checker, spec: TrialSpec,
                       files: list[MarkerData | None]) -> tuple[TrialSpec, tuple[str, ...]]:
     """The spec with mass_kg and height_m the trial file leaves out taken from what its marker
     ``files`` state (C3D ``PROCESSING``; walk, then static), and a line saying so; without a mass
-    anywhere, an error naming mass_kg."""
+    anywhere, it stays None: the plates will weigh the subject (:func:`gaitfd.prep.mass.mass_check`)."""
     if spec.mass_kg is not None and spec.height_m is not None:
         return spec, ()
     c3ds = [md for md in files if md is not None and md.source is not None
@@ -234,11 +234,7 @@ def _subject_from_c3d(c: Checker, spec: TrialSpec,
         for k, v in md.stated.items():
             stated.setdefault(k, (v, Path(md.source).name))
     mass, height, lines = spec.mass_kg, spec.height_m, []
-    if mass is None:
-        if "mass_kg" not in stated:
-            raise c.err("mass_kg", "missing (required" + (": no C3D file of the trial states "
-                                                          "PROCESSING:Bodymass)" if c3ds else ")"),
-                        "give the body mass in kg")
+    if mass is None and "mass_kg" in stated:
         mass, src = stated["mass_kg"]
         _check_mass(c, mass, f" (PROCESSING:Bodymass of {src})")
         lines.append(f"body mass {mass:g} kg from {src} (PROCESSING:Bodymass)")
@@ -246,7 +242,7 @@ def _subject_from_c3d(c: Checker, spec: TrialSpec,
         height, src = stated["height_m"]
         _check_height(c, height, f" (PROCESSING:Height of {src})")
         lines.append(f"height {height:g} m from {src} (PROCESSING:Height)")
-    spec = replace(spec, mass_kg=float(mass), height_m=None if height is None else float(height))
+    spec = replace(spec, mass_kg=None if mass is None else float(mass), height_m=None if height is None else float(height))
     return spec, tuple(lines)
 
 
