@@ -157,6 +157,20 @@ def test_window_does_not_start_while_the_trailing_foot_pushes_off_the_plates():
     assert (w.start_s, w.end_s) == pytest.approx((1.09, 2.05)) and not w.warning
 
 
+def test_a_heel_marker_down_early_does_not_unmeasure_its_plates_stance():
+    t = np.arange(0, 3.0, 0.01)
+    hs = {"r": [0.1, 1.2, 2.3], "l": [0.65, 1.75]}
+    down = _gait(t, hs)
+    # the left foot's kinematic contacts start 80 ms before its plate loads (0.73, 1.83)
+    loaded = {"r": (t >= 1.2) & (t <= 1.82), "l": ((t >= 0.73) & (t <= 1.27)) | ((t >= 1.83) & (t <= 2.37))}
+    w = choose_window(t, down, loaded, np.ones(t.size, bool), {"r": (1.2,), "l": (0.73, 1.83)}, 0.0, 2.99)
+    assert (w.start_s, w.end_s) == pytest.approx((1.2, 2.3)) and not w.warning
+    # a left stance whose plate loads only 150 ms in was partly off the plates: no complete cycle
+    loaded["l"] = ((t >= 0.73) & (t <= 1.27)) | ((t >= 1.90) & (t <= 2.37))
+    w = choose_window(t, down, loaded, np.ones(t.size, bool), {"r": (1.2,), "l": (0.73, 1.90)}, 0.0, 2.99)
+    assert "no complete gait cycle" in w.warning
+
+
 def test_a_stance_cut_by_the_records_start_counts_however_short():
     t = np.arange(0, 1.0, 0.004)
     heel = np.c_[np.where(t < 0.06, 0.0, 0.3 + 2 * (t - 0.06)), np.where(t < 0.06, 0.05, 0.2)]

@@ -5,13 +5,14 @@ ground: a foot is down while its heel or toe landmark is within ``above_m`` of t
 stance height (its median over the frames where it moves slowly) and moves slowly (overground
 frame). A time is
 *measured* when every foot that is down there has force data showing it loaded, allowing
-``start_edge_s`` at the start of a kinematic contact (the heel marker comes within reach of the
-ground 15–50 ms before the plate reads 20 N) and ``end_edge_s`` at its end. The kinematic contact
-ends 0–35 ms *before* the plate's toe-off (15 measured stances, 7 labs), so a stance off the
-plates counts as unmeasured until ``PUSH_OFF_S`` after its kinematic end: with a 50 ms allowance
-instead, a window started at a heel strike 50 ms before the other foot, on no plate, left the
-ground by its kinematics; the plates weighed that subject 12 % light and inverse dynamics left a
-base residual of 28 % BW.
+``start_edge_s`` at the start of a kinematic contact and ``end_edge_s`` at its end. Over 25
+stances in 12 trials the kinematic contact started 0–85 ms before the plate read 20 N (a heel
+marker set low on the shoe comes within reach of the ground early) and ended 10–50 ms *before*
+the plate's toe-off. So a stance whose plate loads within ``STRIKE_S`` of its kinematic start is
+measured from there, and a stance off the plates counts as unmeasured until ``PUSH_OFF_S`` after
+its kinematic end: with a 50 ms allowance instead, a window started at a heel strike 50 ms before
+the other foot, on no plate, left the ground by its kinematics; the plates weighed that subject
+12 % light and inverse dynamics left a base residual of 28 % BW.
 
 The window is the first complete gait cycle of either foot (heel strike → the same foot's next heel
 strike, with a toe-off between) that is measured throughout; heel strikes are the plates' where a
@@ -34,7 +35,8 @@ from gaitfd.io.trc import true_runs
 FEET = ("r", "l")
 SIDE = {"r": "right", "l": "left"}
 MIN_STRETCH_S = 0.3  # s: the shortest single-stance window the last fallback accepts
-PUSH_OFF_S = 0.04    # s: how long an unmeasured stance may go on pushing after its kinematic end
+PUSH_OFF_S = 0.05    # s: how long an unmeasured stance may go on pushing after its kinematic end
+STRIKE_S = 0.1       # s: a plate loading this soon after a kinematic contact starts saw its strike
 
 
 @dataclass(frozen=True)
@@ -109,7 +111,9 @@ def choose_window(time: np.ndarray, down: dict[str, np.ndarray], loaded: dict[st
     for f in FEET:
         for a, b in true_runs(down[f]):
             end = time[b - 1] + (PUSH_OFF_S if not loaded[f][b - 1] else -end_edge_s)
-            core = (time >= time[a] + start_edge_s) & (time <= end)
+            first = np.flatnonzero(loaded[f][a:b] & (time[a:b] <= time[a] + STRIKE_S))
+            start = time[a] + max(start_edge_s, time[a + first[0]] - time[a] if first.size else 0.0)
+            core = (time >= start) & (time <= end)
             bad |= core & ~loaded[f]
     # a heel strike just past t_hi still closes a cycle (a foot landing on a plate its partner
     # stands on ends the forces there); the window then ends at t_hi
