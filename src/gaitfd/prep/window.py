@@ -7,7 +7,7 @@ frame). A time is
 *measured* when every foot that is down there has force data showing it loaded, allowing
 ``start_edge_s`` at the start of a kinematic contact and ``end_edge_s`` at its end. Over 25
 stances in 12 trials the kinematic contact started 0–85 ms before the plate read 20 N (a heel
-marker set low on the shoe comes within reach of the ground early) and ended 10–50 ms *before*
+marker set low on the shoe comes within reach of the ground early) and ended 0–50 ms *before*
 the plate's toe-off. So a stance whose plate loads within ``STRIKE_S`` of its kinematic start is
 measured from there, and a stance off the plates counts as unmeasured until ``PUSH_OFF_S`` after
 its kinematic end: with a 50 ms allowance instead, a window started at a heel strike 50 ms before
