@@ -225,7 +225,8 @@ CASES = [
     Case("trc_time_not_increasing", T(lambda t: trc_cell(f(WALK)(t), 50, 1, "0.800000")), WALK),
     Case("trc_marker_absent", T(lambda t: trc_rename(f(WALK)(t), "R.Thigh.Front", "R.Thigh.Frnt")), WALK),
     Case("trc_marker_no_data", T(lambda t: trc_blank(f(WALK)(t), "L.Toe.Tip")), WALK),
-    Case("trc_marker_long_gap", T(lambda t: trc_blank(f(WALK)(t), "Sternum", slice(40, 80))), WALK),
+    Case("trc_marker_long_gap",  # the auto window would move past the gap; one given across it cannot
+         T(lambda t: (trc_blank(f(WALK)(t), "Sternum", slice(40, 80)), window(t, 0.618, 1.852))), "window"),
     Case("trc_z_up", T(lambda t: trc_z_up(f(WALK)(t))), WALK),
     Case("map_auto_none_fits",
          T(lambda t: (replace(t, 'map = "opensim-gait"', ""), trc_rename(f(WALK)(t), "R.ASIS", "RASIS"))), WALK),

@@ -13,6 +13,7 @@ import numpy as np
 from .contact.sole_height import soles_from_walk
 from .errors import UserError
 from .io.data import MarkerData
+from .io.trc import true_runs
 from .io.trial import Trial
 from .model import ik
 from .model.landmarks import fill_from_clusters, motion_landmarks, static_landmarks
@@ -205,34 +206,42 @@ def _orient(mmap, markers, static, forces):
 
 
 def _complete_span(mmap: MarkerMap, markers: MarkerData) -> tuple[float, float] | None:
-    """(first, last) time s at which every marker the map uses is captured (None if never)."""
+    """(first, last) time s of the longest stretch in which every marker the map uses is captured
+    (None if never)."""
     used = [markers.index(m) for m in sorted(mmap.required_markers()) if m in markers.names]
-    ok = np.flatnonzero(np.all(np.isfinite(markers.xyz[:, used, :]), axis=(1, 2)))
-    return (float(markers.time[ok[0]]), float(markers.time[ok[-1]])) if ok.size else None
+    runs = true_runs(np.all(np.isfinite(markers.xyz[:, used, :]), axis=(1, 2)))
+    if not runs:
+        return None
+    a, b = max(runs, key=lambda r: r[1] - r[0])
+    return float(markers.time[a]), float(markers.time[b - 1])
 
 
 def _used_span(mmap: MarkerMap, markers: MarkerData, notes: list[str]):
-    """The markers cropped to the frames from the first to the last in which every marker the map
-    uses is captured (markers often leave the volume at a walk's ends); a gap inside is an error."""
+    """The markers cropped to the longest stretch of frames in which every marker the map uses is
+    captured (markers often leave the volume at a walk's ends; a gap too long to fill inside the
+    record leaves the longer side), with a note when that is not the whole record."""
     where = str(markers.source or "markers")
     used = [markers.index(m) for m in sorted(mmap.required_markers()) if m in markers.names]
     ok = np.all(np.isfinite(markers.xyz[:, used, :]), axis=(1, 2))
     if not ok.any():
         raise UserError(where, "no frame in which every marker the marker map uses is captured",
                         "check the marker map against the marker file")
-    idx = np.flatnonzero(ok)
-    a, b = int(idx[0]), int(idx[-1]) + 1
-    if not ok[a:b].all():
+    runs = true_runs(ok)
+    a, b = max(runs, key=lambda r: r[1] - r[0])
+    if len(runs) > 1:
+        gaps = []
         for j in used:
-            miss = np.flatnonzero(~np.isfinite(markers.xyz[a:b, j, :]).all(axis=1)) + a
+            miss = np.flatnonzero(~np.isfinite(markers.xyz[runs[0][0]:runs[-1][1], j, :]).all(axis=1)) + runs[0][0]
             if miss.size:
-                raise UserError(where, f"marker {markers.names[j]!r} is missing for {miss.size} frames, "
-                                       f"t = {markers.time[miss[0]]:.3f}–{markers.time[miss[-1]]:.3f} s",
-                                "gaps of up to 10 frames are filled; fill longer ones in the "
-                                "motion-capture software, or leave the marker out of the map")
-    if b - a < ok.size:
+                gaps.append(f"{markers.names[j]} ({miss.size} frames in "
+                            f"{markers.time[miss[0]]:.3f}–{markers.time[miss[-1]]:.3f} s)")
+        notes.append(f"{Path(where).name}: markers the map uses have gaps too long to fill: {', '.join(gaps)}; "
+                     f"using the longest stretch with all of them, t = {markers.time[a]:.3f}–"
+                     f"{markers.time[b - 1]:.3f} s")
+    elif b - a < ok.size:
         notes.append(f"{Path(where).name}: markers the map uses are missing at the record's ends; using "
                      f"t = {markers.time[a]:.3f}–{markers.time[b - 1]:.3f} s")
+    if b - a < ok.size:
         markers = replace(markers, time=markers.time[a:b].copy(), xyz=markers.xyz[a:b].copy())
     return markers, (float(markers.time[0]), float(markers.time[-1]))
 

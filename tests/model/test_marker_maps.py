@@ -196,7 +196,7 @@ def test_cluster_gap_without_enough_mates_is_a_user_error(tmp_path):
     assert e.value.where == "walk.c3d" and "'E'" in e.value.what and "0.500–0.590 s" in e.value.what
     # outside the window of interest it is left as it is, with a note
     out, notes = fill_from_clusters(mmap, motion, span_s=(0.7, 1.1))
-    assert np.isnan(out.xyz[55, 4, 0]) and "outside the window" in notes[0]
+    assert np.isnan(out.xyz[55, 4, 0]) and "outside the stretch used" in notes[0]
     holed[40:70, 1:4] = np.nan  # B, C, D gone together: A has too few visible mates
     holed[50:60, 4] = truth.xyz[50:60, 4]
     holed[45:50, 0] = np.nan

@@ -123,7 +123,7 @@ def fill_from_clusters(mmap: MarkerMap, motion: MarkerData,
             elif m not in needed:
                 notes.append(f"{file_label(motion)}: marker {m} missing {span}, not fitted there")
             elif span_s is not None and (t[b - 1] < span_s[0] or t[a] > span_s[1]):
-                notes.append(f"{file_label(motion)}: marker {m} missing {span} (outside the window, left empty)")
+                notes.append(f"{file_label(motion)}: marker {m} missing {span} (outside the stretch used, left empty)")
             else:
                 raise UserError(str(motion.source or "markers"), f"marker {m!r} is missing {span} ({b - a} frames) "
                                 f"and cannot be filled: fewer than 3 of its rigid cluster-mates "
