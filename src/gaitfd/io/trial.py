@@ -3,7 +3,7 @@
 Schema (every key optional unless marked *required*; paths are relative to the trial file)::
 
     name = "subject01_walk"          # required
-    mass_kg = 72.6                   # kg; a C3D's PROCESSING:Bodymass, else the plates' weighing, when not given
+    mass_kg = 72.6                   # kg; else a C3D's PROCESSING:Bodymass, else the plates weigh
     height_m = 1.80                  # m; a C3D's PROCESSING:Height when not given
     sex = "male"                     # "male" (default) or "female" (selects de Leva's tables)
     [markers]
@@ -78,8 +78,8 @@ SCHEMA: dict = {
 class TrialSpec:
     """A validated trial file. Paths are absolute; ``None`` means "not given" / "auto".
 
-    mass_kg kg (None: from the C3D, set by :func:`load_trial`, else weighed by the plates); height_m m or None; sex "male" |
-    "female"; marker_map: the map name or path as written ("auto" by default), marker_map_path:
+    mass_kg kg (None: from the C3D, set by :func:`load_trial`, else weighed by the plates);
+    height_m m or None; sex "male" | "female"; marker_map: the map name or path as written ("auto" by default), marker_map_path:
     the map file (None for "auto"); vertical_axis: C3D lab up axis ("auto", "z", "y");
     forces_file None when the forces come from the markers' C3D; exactly one of external_loads /
     force_columns is set for .mot/.sto forces; plate_feet: 0-based plates per foot (C3D) or None
@@ -242,7 +242,8 @@ def _subject_from_c3d(c: Checker, spec: TrialSpec,
         height, src = stated["height_m"]
         _check_height(c, height, f" (PROCESSING:Height of {src})")
         lines.append(f"height {height:g} m from {src} (PROCESSING:Height)")
-    spec = replace(spec, mass_kg=None if mass is None else float(mass), height_m=None if height is None else float(height))
+    spec = replace(spec, mass_kg=None if mass is None else float(mass),
+                   height_m=None if height is None else float(height))
     return spec, tuple(lines)
 
 
