@@ -79,8 +79,9 @@ class TrialSpec:
     """A validated trial file. Paths are absolute; ``None`` means "not given" / "auto".
 
     mass_kg kg (None: from the C3D, set by :func:`load_trial`, else weighed by the plates);
-    height_m m or None; sex "male" | "female"; marker_map: the map name or path as written ("auto" by default), marker_map_path:
-    the map file (None for "auto"); vertical_axis: C3D lab up axis ("auto", "z", "y");
+    height_m m or None; sex "male" | "female"; marker_map: the map name or path as written ("auto"
+    by default), marker_map_path: the map file (None for "auto"); vertical_axis: C3D lab up axis
+    ("auto", "z", "y");
     forces_file None when the forces come from the markers' C3D; exactly one of external_loads /
     force_columns is set for .mot/.sto forces; plate_feet: 0-based plates per foot (C3D) or None
     (default order r, l); treadmill_speed_mps None = auto, 0 = overground; window_start_s /
