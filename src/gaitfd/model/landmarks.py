@@ -101,14 +101,14 @@ def fill_from_clusters(mmap: MarkerMap, motion: MarkerData,
     other markers of any >= 3-marker landmark cluster holding them; >= 3 visible). Returns the
     filled data and one note per filled gap. A gap of a landmark's marker that cannot be filled is
     a ``UserError`` naming the marker, the file and the time span, or, with ``span_s`` (s) given
-    and the gap outside it, left as it is with a note; a [markers]-only marker is left empty there
-    (IK skips it), with a note."""
+    and the gap outside it, left as it is (one note lists all such gaps); a [markers]-only marker
+    is left empty there (IK skips it), with a note."""
     groups = [set(c) for lm in mmap.landmarks.values() for c in lm.clusters if len(c) >= 3]
     needed = mmap.required_markers()
     used = needed | {m for v in mmap.segment_markers.values() for m in v}
     xyz = np.array(motion.xyz, float, copy=True)
     t = np.asarray(motion.time, float)
-    notes = []
+    notes, outside = [], []
     for m in [n for n in motion.names if n in used]:
         j = motion.names.index(m)
         missing = ~np.all(np.isfinite(xyz[:, j]), axis=1)
@@ -123,10 +123,13 @@ def fill_from_clusters(mmap: MarkerMap, motion: MarkerData,
             elif m not in needed:
                 notes.append(f"{file_label(motion)}: marker {m} missing {span}, not fitted there")
             elif span_s is not None and (t[b - 1] < span_s[0] or t[a] > span_s[1]):
-                notes.append(f"{file_label(motion)}: marker {m} missing {span} (outside the stretch used, left empty)")
+                outside.append(f"{m} {span}")
             else:
                 raise UserError(str(motion.source or "markers"), f"marker {m!r} is missing {span} ({b - a} frames) "
                                 f"and cannot be filled: fewer than 3 of its rigid cluster-mates "
                                 f"({', '.join(mates) or 'none in the marker map'}) are visible around the gap",
                                 "fill the gap in the capture software, or choose a window without it")
+    if outside:  # one note: a record whose markers leave the volume at its ends has many
+        notes.insert(0, f"{file_label(motion)}: markers missing outside the stretch used, left empty there: "
+                        + ", ".join(outside))
     return MarkerData(motion.time, motion.names, xyz, motion.rate_hz, motion.source), notes
