@@ -343,8 +343,11 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     c = checked if checked is not None else check_inputs(trial)
     mmap, static, slm, mlm, forces, window = c.mmap, c.static, c.static_lm, c.motion_lm, c.forces, c.window
     notes.extend(c.notes)
-    for seg in missing_segments(mmap):
-        msg = f"marker map {c.inputs['marker_map']}: segment {seg} has no landmarks; its joint stays neutral"
+    neutral = missing_segments(mmap)
+    if neutral:
+        what = (f"segment {neutral[0]} has no landmarks; its joint stays" if len(neutral) == 1 else
+                f"segments {', '.join(neutral)} have no landmarks; their joints stay")
+        msg = f"marker map {c.inputs['marker_map']}: {what} neutral"
         warnings.warn(msg)
         notes.append(msg)
     markers = c.markers
