@@ -205,14 +205,24 @@ def _orient(mmap, markers, static, forces):
     return markers, static, forces, info
 
 
+def _complete_runs(mmap: MarkerMap, markers: MarkerData) -> tuple[list[int], list[tuple[int, int]]]:
+    """The indices of the markers the map uses, and the (start, stop) frame runs in which every one
+    of them is captured."""
+    used = [markers.index(m) for m in sorted(mmap.required_markers()) if m in markers.names]
+    return used, true_runs(np.all(np.isfinite(markers.xyz[:, used, :]), axis=(1, 2)))
+
+
+def _longest(runs: list[tuple[int, int]]) -> tuple[int, int]:
+    return max(runs, key=lambda r: r[1] - r[0])
+
+
 def _complete_span(mmap: MarkerMap, markers: MarkerData) -> tuple[float, float] | None:
     """(first, last) time s of the longest stretch in which every marker the map uses is captured
     (None if never)."""
-    used = [markers.index(m) for m in sorted(mmap.required_markers()) if m in markers.names]
-    runs = true_runs(np.all(np.isfinite(markers.xyz[:, used, :]), axis=(1, 2)))
+    runs = _complete_runs(mmap, markers)[1]
     if not runs:
         return None
-    a, b = max(runs, key=lambda r: r[1] - r[0])
+    a, b = _longest(runs)
     return float(markers.time[a]), float(markers.time[b - 1])
 
 
@@ -221,13 +231,12 @@ def _used_span(mmap: MarkerMap, markers: MarkerData, notes: list[str]):
     captured (markers often leave the volume at a walk's ends; a gap too long to fill inside the
     record leaves the longer side), with a note when that is not the whole record."""
     where = str(markers.source or "markers")
-    used = [markers.index(m) for m in sorted(mmap.required_markers()) if m in markers.names]
-    ok = np.all(np.isfinite(markers.xyz[:, used, :]), axis=(1, 2))
-    if not ok.any():
+    used, runs = _complete_runs(mmap, markers)
+    if not runs:
         raise UserError(where, "no frame in which every marker the marker map uses is captured",
                         "check the marker map against the marker file")
-    runs = true_runs(ok)
-    a, b = max(runs, key=lambda r: r[1] - r[0])
+    a, b = _longest(runs)
+    n = markers.time.size
     if len(runs) > 1:
         gaps = []
         for j in used:
@@ -238,10 +247,10 @@ def _used_span(mmap: MarkerMap, markers: MarkerData, notes: list[str]):
         notes.append(f"{Path(where).name}: markers the map uses have gaps too long to fill: {', '.join(gaps)}; "
                      f"using the longest stretch with all of them, t = {markers.time[a]:.3f}–"
                      f"{markers.time[b - 1]:.3f} s")
-    elif b - a < ok.size:
+    elif b - a < n:
         notes.append(f"{Path(where).name}: markers the map uses are missing at the record's ends; using "
                      f"t = {markers.time[a]:.3f}–{markers.time[b - 1]:.3f} s")
-    if b - a < ok.size:
+    if b - a < n:
         markers = replace(markers, time=markers.time[a:b].copy(), xyz=markers.xyz[a:b].copy())
     return markers, (float(markers.time[0]), float(markers.time[-1]))
 

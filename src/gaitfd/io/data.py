@@ -37,23 +37,22 @@ def drop_duplicate_markers(names: list[str], xyz: np.ndarray, where, description
     files label the medial knee and ankle markers like the lateral ones, told apart only by
     POINT:DESCRIPTIONS), the first of those captured in the most frames. ``xyz`` (n, nm, 3), NaN
     or (0, 0, 0) where missing; ``notes`` (label, message) per label, naming the points dropped."""
-    keep, notes = [], []
+    groups: dict[str, list[int]] = {}
     for i, n in enumerate(names):
-        same = [k for k, m in enumerate(names) if m == n]
+        groups.setdefault(n, []).append(i)
+    desc = [str(d).strip() for d in descriptions] if descriptions is not None else []
+    keep, notes = [], []
+    for n, same in groups.items():
         if len(same) == 1:
-            keep.append(i)
+            keep.append(same[0])
             continue
-        if i != same[0]:
-            continue
-        frames = [int((np.isfinite(xyz[:, k, 0]) & np.any(xyz[:, k] != 0.0, axis=1)).sum()) for k in same]
-        best = same[int(np.argmax(frames))]
+        frames = {k: int((np.isfinite(xyz[:, k, 0]) & np.any(xyz[:, k] != 0.0, axis=1)).sum()) for k in same}
+        best = max(same, key=lambda k: frames[k])   # the first on a tie
         keep.append(best)
-
-        def what(k):
-            d = descriptions[k].strip() if descriptions is not None and k < len(descriptions) else ""
-            return f"point {k + 1}" + (f" ({d!r})" if d else "") + f", {frames[same.index(k)]} frames"
-        notes.append((n, f"{where}: {len(same)} points are labelled {n!r}; using {what(best)}, not "
-                         + ", ".join(what(k) for k in same if k != best)))
+        what = {k: f"point {k + 1}" + (f" ({desc[k]!r})" if k < len(desc) and desc[k] else "") + f", {frames[k]} frames"
+                for k in same}
+        notes.append((n, f"{where}: {len(same)} points are labelled {n!r}; using {what[best]}, not "
+                         + ", ".join(what[k] for k in same if k != best)))
     return [names[i] for i in keep], xyz[:, keep, :], notes
 
 

@@ -30,12 +30,8 @@ def subject_geometry(lm: dict[str, np.ndarray], ground_y: float, height_m: float
     src = motion_lm if motion_lm is not None else {k: v[None, :] for k, v in lm.items()}
 
     def dist(a, b, default):
-        if a in src and b in src:
-            d = np.linalg.norm(src[a] - src[b], axis=-1)
-            d = d[np.isfinite(d)]
-            if d.size:
-                return float(np.median(d))
-        return default
+        d = median_length(src, a, b)
+        return default if np.isnan(d) else d
 
     if "r_hip" not in lm or "l_hip" not in lm:
         raise UserError("marker map", "the hip landmarks r_hip and l_hip are required", "add them to the map")
@@ -88,6 +84,16 @@ FOOT_M = (0.10, 0.35)
 ANKLE_M = (0.02, 0.20)
 
 
+def median_length(src: dict[str, np.ndarray], a: str, b: str) -> float:
+    """Median distance (m) between landmarks ``a`` and ``b`` over the frames of ``src`` (name →
+    (n, 3) or (3,)) where both are seen; NaN when either is absent or never seen."""
+    if a not in src or b not in src:
+        return float("nan")
+    d = np.linalg.norm(np.atleast_2d(src[a]) - np.atleast_2d(src[b]), axis=-1)
+    d = d[np.isfinite(d)]
+    return float(np.median(d)) if d.size else float("nan")
+
+
 ASYMMETRY = 0.10  # a segment whose right and left lengths differ by more than this fraction is warned of
 
 
@@ -99,8 +105,7 @@ def asymmetry_notes(lm: dict[str, np.ndarray], source: str) -> list[str]:
     for name, (a, b) in (("thigh", ("hip", "knee")), ("shank", ("knee", "ankle")), ("foot", ("heel", "toe"))):
         if not all(f"{s}_{k}" in lm for s in "rl" for k in (a, b)):
             continue
-        r, l = (float(np.nanmedian(np.linalg.norm(np.atleast_2d(lm[f"{s}_{a}"]) - np.atleast_2d(lm[f"{s}_{b}"]),
-                                                  axis=-1))) for s in "rl")
+        r, l = (median_length(lm, f"{s}_{a}", f"{s}_{b}") for s in "rl")
         if abs(r - l) > ASYMMETRY * 0.5 * (r + l):
             off.append(f"{name} {r:.3f} / {l:.3f} m ({200 * abs(r - l) / (r + l):.0f} %)")
     if not off:
@@ -119,17 +124,12 @@ def check_geometry(lm: dict[str, np.ndarray], geom: HumanGeometry, ground_y: flo
 
     src = motion_lm if motion_lm is not None else {k: v[None, :] for k, v in lm.items()}
 
-    def length(a, b):
-        d = np.linalg.norm(src[a] - src[b], axis=-1)
-        d = d[np.isfinite(d)]
-        return float(np.median(d)) if d.size else np.nan
-
     legs = []
     for s in "rl":
         seg = {}
         for name, (a, b) in (("thigh", ("hip", "knee")), ("shank", ("knee", "ankle"))):
             if f"{s}_{a}" in src and f"{s}_{b}" in src:
-                seg[name] = length(f"{s}_{a}", f"{s}_{b}")
+                seg[name] = median_length(src, f"{s}_{a}", f"{s}_{b}")
                 if height_m and not (OF_HEIGHT[name][0] <= seg[name] / height_m <= OF_HEIGHT[name][1]):
                     lo, hi = OF_HEIGHT[name]
                     bad(f"{s}_{b}", f"{name} length {seg[name]:.3f} m ({s}_{a} → {s}_{b}) is not "

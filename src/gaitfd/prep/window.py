@@ -112,7 +112,7 @@ def choose_window(time: np.ndarray, down: dict[str, np.ndarray], loaded: dict[st
         for a, b in true_runs(down[f]):
             end = time[b - 1] + (PUSH_OFF_S if not loaded[f][b - 1] else -end_edge_s)
             first = np.flatnonzero(loaded[f][a:b] & (time[a:b] <= time[a] + STRIKE_S))
-            start = time[a] + max(start_edge_s, time[a + first[0]] - time[a] if first.size else 0.0)
+            start = max(time[a] + start_edge_s, time[a + first[0]] if first.size else -np.inf)
             core = (time >= start) & (time <= end)
             bad |= core & ~loaded[f]
     # a heel strike just past t_hi still closes a cycle (a foot landing on a plate its partner
