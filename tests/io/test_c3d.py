@@ -311,3 +311,56 @@ def test_duplicate_labels_keep_the_point_captured_longest():
     assert names == ["RKNE", "LKNE"] and (out[:, 0] == 2.0).all()
     assert notes == [("RKNE", "g.c3d: 2 points are labelled 'RKNE'; using point 3 ('R.Knee.Medial'), 10 frames, "
                               "not point 1 ('R.Knee'), 6 frames")]
+
+
+def _read_edited(monkeypatch, path, edit, **kw):
+    """read_c3d on the file as ezc3d opens it, after ``edit(c3d)`` (what ezc3d will not write)."""
+    import gaitfd.io.c3d as reader
+
+    opened = reader._open(path)
+    edit(opened)
+    monkeypatch.setattr(reader, "_open", lambda p: opened)
+    return read_c3d(path, **kw)
+
+
+def test_labels_past_point_used_name_no_point(c3d_file, monkeypatch):
+    """POINT:USED counts the points; a LABELS list longer than it (c3d.org's Eb015pr.c3d: 48 labels,
+    26 points) names nothing past it."""
+    def edit(c):
+        c["parameters"]["POINT"]["LABELS"]["value"] = ["RHEE", "LHEE", "LAnkleAngles", "RA", "LA"]
+    markers, _ = _read_edited(monkeypatch, c3d_file, edit, plate_feet={"r": [0, 2], "l": 1})
+    assert markers.names == ("RHEE", "LHEE")
+
+
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+@pytest.mark.parametrize("units, scale", [("mete", 1.0), ("millim", 1e-3), ("centimetres", 1e-2)])
+def test_point_units_cut_short_are_read(c3d_file, monkeypatch, units, scale):
+    """Fixed-width C3D strings cut a unit short (c3d.org's FP1.C3D: 'mete')."""
+    def edit(c):
+        c["parameters"]["POINT"]["UNITS"]["value"] = [units]
+    markers, _ = _read_edited(monkeypatch, c3d_file, edit, plate_feet={"r": [0, 2], "l": 1})
+    assert markers.marker("RHEE")[0, 1] == pytest.approx(50.0 * scale, rel=1e-6)
+
+
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+def test_missing_point_units_are_told_by_the_markers_spread(c3d_file, monkeypatch):
+    def edit(c):
+        c["parameters"]["POINT"]["UNITS"]["value"] = []
+    with pytest.warns(UserWarning, match=r"POINT:UNITS is missing; the markers spread over 7\d\d units, read as mm"):
+        markers, _ = _read_edited(monkeypatch, c3d_file, edit, plate_feet={"r": [0, 2], "l": 1})
+    assert markers.marker("RHEE")[0, 1] == pytest.approx(0.050, rel=1e-6)
+
+    def shrink(c):  # a spread of 74 units: cm? dm? not guessed
+        edit(c)
+        c["data"]["points"][:3] /= 10.0
+    with pytest.raises(UserError, match="does not tell mm from m"):
+        _read_edited(monkeypatch, c3d_file, shrink, plate_feet={"r": [0, 2], "l": 1})
+
+
+def test_plates_without_analog_signals(c3d_file, monkeypatch):
+    """c3d.org's dynamic.C3D declares a plate but stores no analog channel."""
+    def edit(c):
+        c["header"]["analogs"]["size"] = 0
+        c["header"]["analogs"]["frame_rate"] = 0.0
+    with pytest.raises(UserError, match=r"3 force platform\(s\) but no analog signals \(ANALOG:USED = 0\)"):
+        _read_edited(monkeypatch, c3d_file, edit, plate_feet={"r": [0, 2], "l": 1})

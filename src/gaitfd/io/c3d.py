@@ -25,6 +25,7 @@ analog data alike.
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -127,10 +128,25 @@ def _stated_subject(params: Mapping) -> dict[str, float]:
     return out
 
 
+def _guessed_scale(xyz: np.ndarray, path: Path) -> float:
+    """Metres per unit of a C3D without POINT:UNITS, from how far its markers spread (a walk spans
+    0.5–20 m: mm above 500 units, m below 50), with a warning; an error when it is unclear."""
+    spread = np.nanmax(np.nanmax(xyz, axis=(1, 2)) - np.nanmin(xyz, axis=(1, 2))) if np.isfinite(xyz).any() else np.nan
+    scale = 1e-3 if spread > 500 else 1.0 if spread < 50 else None
+    if scale is None:
+        raise UserError(path, f"POINT:UNITS is missing and the markers' spread ({spread:.4g}) does not tell mm from m",
+                        "write POINT:UNITS (mm or m) into the C3D file")
+    warnings.warn(f"{path}: POINT:UNITS is missing; the markers spread over {spread:.4g} units, read as "
+                  f"{'mm' if scale == 1e-3 else 'm'}")
+    return scale
+
+
 def _markers(c3d, path: Path, rot: np.ndarray, max_gap_frames: int) -> MarkerData:
     point = c3d["parameters"]["POINT"]
     labels = _labels(point)
     data = np.asarray(c3d["data"]["points"], dtype=float)
+    if data.ndim == 3 and data.shape[1] < len(labels):
+        labels = labels[:data.shape[1]]  # POINT:USED counts the points; labels past it name none
     if data.ndim != 3 or data.shape[1] != len(labels):
         raise UserError(path, f"POINT:LABELS names {len(labels)} points but the data has "
                               f"{data.shape[1] if data.ndim == 3 else 0}")
@@ -141,8 +157,9 @@ def _markers(c3d, path: Path, rot: np.ndarray, max_gap_frames: int) -> MarkerDat
     names = marker_labels([labels[i] for i in keep], path, duplicates_ok=True)
     units = _value(point, "UNITS")
     if units is None or not str(units).strip():
-        raise UserError(path, "POINT:UNITS is missing", "the C3D file must state mm or m")
-    scale = length_scale(str(units), path, key="POINT:UNITS")
+        scale = _guessed_scale(data[:3, keep, :], path)
+    else:
+        scale = length_scale(str(units), path, key="POINT:UNITS")
     rate = float(_value(point, "RATE", 0.0) or c3d["header"]["points"]["frame_rate"])
     if not rate > 0:
         raise UserError(path, "POINT:RATE is not a positive number")
@@ -288,10 +305,12 @@ def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence
 
     platforms = list(c3d["data"]["platform"]) if "platform" in c3d["data"] else []
     analog_rate = float(c3d["header"]["analogs"]["frame_rate"])
-    if not platforms:
+    signals = bool(c3d["header"]["analogs"]["size"])
+    if not platforms or not signals:
         if require_forces:
-            raise UserError(path, "no force platforms (FORCE_PLATFORM:USED = 0)",
-                            "give the ground reactions as an OpenSim .mot file in [forces] file")
+            what = (f"{len(platforms)} force platform(s) but no analog signals (ANALOG:USED = 0)" if platforms
+                    else "no force platforms (FORCE_PLATFORM:USED = 0)")
+            raise UserError(path, what, "give the ground reactions as an OpenSim .mot file in [forces] file")
         return markers, ForceData(time=markers.time.copy(), feet={}, rate_hz=markers.rate_hz, source=path,
                                   vertical_axis=vertical_axis)
     if not analog_rate > 0:

@@ -47,8 +47,12 @@ _AXIS_ROW = re.compile(r"^[XYZ]\d+$", re.IGNORECASE)
 
 
 def length_scale(unit: str, where, key: str = "Units") -> float:
-    """Metres per ``unit`` (mm, cm, m ...); a ``UserError`` for anything else."""
-    scale = LENGTH_UNITS.get(unit.strip().lower())
+    """Metres per ``unit`` (mm, cm, m ...; a word cut short to 4 or more letters, as a C3D's
+    fixed-width strings may store it: "mete", "millim"); a ``UserError`` for anything else."""
+    u = unit.strip().lower()
+    scale = LENGTH_UNITS.get(u)
+    if scale is None and len(u) >= 4:
+        scale = next((v for k, v in LENGTH_UNITS.items() if len(k) > 4 and k.startswith(u)), None)
     if scale is None:
         raise UserError(where, f"unknown length unit {key} = {unit!r}", "expected mm, cm or m")
     return scale
