@@ -135,3 +135,18 @@ def test_nan_point_while_unloaded_is_zeroed(tmp_path):
     with pytest.raises(UserError) as e:
         load_forces(path, {"r": cols, "l": cols})
     assert e.value.what == "column px is not finite at t = 0.01 s"
+
+
+def test_columns_by_name():
+    from gaitfd.io.external_loads import columns_by_name
+
+    xyz = lambda *ps: [p + a for p in ps for a in "xyz"]  # noqa: E731
+    cols = columns_by_name(["time"] + xyz("R_GRF_F", "R_GRF_COP", "L_GRF_F", "L_GRF_COP", "R_GRF_M", "L_GRF_M"), "a.mot")
+    assert (cols["r"].force_identifier, cols["r"].point_identifier, cols["r"].torque_identifier) == \
+        ("R_GRF_F", "R_GRF_COP", "R_GRF_M")
+    cols = columns_by_name(xyz("ground_force_r_v", "ground_force_r_p", "ground_force_l_v", "ground_force_l_p"), "b.mot")
+    assert cols["l"].point_identifier == "ground_force_l_p" and cols["l"].torque_identifier is None
+    with pytest.raises(UserError, match="do not say.*found r: point ground_force_r_p, r: force ground_force_r_v"):
+        columns_by_name(xyz("ground_force_r_v", "ground_force_r_p", "ground_force_v", "ground_force_p"), "c.mot")
+    with pytest.raises(UserError, match="do not say"):  # two forces on one side
+        columns_by_name(xyz("r_force_1_v", "r_force_2_v", "r_cop", "l_force_v", "l_cop"), "d.mot")

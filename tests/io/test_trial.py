@@ -178,9 +178,26 @@ def test_explicit_columns_equal_external_loads(trial_copy):
     assert e.where.endswith("subject01_walk_grf.mot") and "no column '2_ground_force_vx'" in e.what
 
 
-def test_forces_need_a_foot_assignment(trial_copy):
+def test_forces_without_xml_take_the_feet_from_the_column_names(trial_copy):
+    """Without external_loads the columns' names must say the side (the shipped file's do not:
+    ``ground_force_v``, ``1_ground_force_v``); OpenSim's ``ground_force_r_v`` style do."""
+    via_xml = load_trial(load_trial_spec(trial_copy)).forces
     e = error_of(edit(trial_copy, r"^external_loads = .*\n", ""))
-    assert e.where.endswith(": forces") and e.what == "say which columns belong to which foot"
+    assert e.where.endswith("subject01_walk_grf.mot") and "column names do not say" in e.what
+    mot = trial_copy.parent / "subject01_walk_grf.mot"
+    names = {"ground_force_v": "ground_force_r_v", "ground_force_p": "ground_force_r_p",
+             "ground_torque_": "ground_torque_r_", "1_ground_force_v": "ground_force_l_v",
+             "1_ground_force_p": "ground_force_l_p", "1_ground_torque_": "ground_torque_l_"}
+    lines = mot.read_text().splitlines(keepends=True)
+    k = next(i for i, line in enumerate(lines) if line.startswith("time"))
+    lines[k] = "\t".join(next((v + c[len(p):] for p, v in names.items() if c.startswith(p) and
+                               len(c) == len(p) + 1), c) for c in lines[k].rstrip("\n").split("\t")) + "\n"
+    mot.write_text("".join(lines))
+    by_name = load_trial(load_trial_spec(trial_copy)).forces
+    for foot in "rl":
+        np.testing.assert_array_equal(by_name.feet[foot].force, via_xml.feet[foot].force)
+        np.testing.assert_array_equal(by_name.feet[foot].point, via_xml.feet[foot].point)
+        np.testing.assert_array_equal(by_name.feet[foot].torque, via_xml.feet[foot].torque)
 
 
 def test_invalid_toml_and_table_type(trial_copy):

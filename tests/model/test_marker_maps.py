@@ -250,7 +250,7 @@ def test_implausible_geometry_names_the_landmark_and_file(tmp_path, change, land
 
 
 def test_shipped_maps_load_and_parse_errors(tmp_path):
-    assert {"opensim-gait", "plug-in-gait", "isb-fullbody", "opensim-c3d"} <= set(shipped_maps())
+    assert {"opensim-gait", "plug-in-gait", "isb-fullbody", "opensim-c3d", "rajagopal"} <= set(shipped_maps())
     for name in shipped_maps():
         m = load_marker_map(name)
         assert {"r_hip", "l_hip"} <= set(m.landmarks)
@@ -327,23 +327,44 @@ def opensim_c3d_markers():
     return out
 
 
-@pytest.mark.parametrize("case", ["pig_full", "pig_lower", "cgm_virtual", "isb", "helen_hayes", "opensim_c3d"])
+def rajagopal_markers():
+    """Rajagopal et al. 2016's full-body data: R.ASIS … S2, thigh clusters, lateral knee and ankle,
+    R.MT5 and R.Toe (the shoe's tip), clavicles and acromia, no head markers."""
+    names = {"ASI": "ASIS", "PSI": "PSIS", "KNE": "Knee", "ANK": "Ankle", "HEE": "Heel", "SHO": "Shoulder",
+             "ELB": "Elbow", "WRA": "Wrist"}
+    out = {}
+    for k, (x, y, z) in PIG_SIDE.items():
+        if k in names:
+            out["R." + names[k]], out["L." + names[k]] = [x, y, z], [x, y, -z]
+    for s, sgn in (("R", 1), ("L", -1)):
+        out[f"{s}.MT5"], out[f"{s}.Toe"] = [0.13, 0.03, sgn * 0.12], [0.22, 0.05, sgn * 0.08]
+        out[f"{s}.Clavicle"] = [0.05, 1.44, sgn * 0.03]
+        for i, h in enumerate((0.80, 0.72, 0.64)):
+            out[f"{s}.TH{i + 1}"] = [0.03 + 0.02 * i, h, sgn * (0.15 - 0.01 * i)]
+    out["S2"] = [-0.08, 1.02, 0.0]
+    return out
+
+
+@pytest.mark.parametrize("case", ["pig_full", "pig_lower", "cgm_virtual", "isb", "helen_hayes", "opensim_c3d",
+                                  "rajagopal"])
 def test_shipped_maps_resolve_on_their_marker_sets(case):
     names = {"pig_full": pig_markers(), "pig_lower": pig_markers(lower_only=True), "isb": isb_markers(),
              "helen_hayes": helen_hayes_markers(), "opensim_c3d": opensim_c3d_markers(),
+             "rajagopal": rajagopal_markers(),
              "cgm_virtual": {**pig_markers(lower_only=True), "RKJC": [0.05, 0.52, 0.09], "LKJC": [0.05, 0.52, -0.09],
                              "RAJC": [0.03, 0.08, 0.08], "LAJC": [0.03, 0.08, -0.08]}}[case]
     data = md(names, name="walk.c3d")
-    name = {"isb": "isb-fullbody", "opensim_c3d": "opensim-c3d"}.get(case, "plug-in-gait")
+    name = {"isb": "isb-fullbody", "opensim_c3d": "opensim-c3d", "rajagopal": "rajagopal"}.get(case, "plug-in-gait")
     mmap, notes = resolve_marker_map(load_marker_map(name), data, data)
-    full = case in ("pig_full", "isb")
-    assert len(mmap.landmarks) == (18 if full else 11) and missing_segments(mmap) == (
-        [] if full else ["head", "r_upper_arm", "r_forearm", "l_upper_arm", "l_forearm"])
+    full = case in ("pig_full", "isb", "rajagopal")
+    assert len(mmap.landmarks) == (17 if case == "rajagopal" else 18 if full else 11) and missing_segments(mmap) == (
+        ["head"] if case == "rajagopal" else [] if full else ["head", "r_upper_arm", "r_forearm", "l_upper_arm", "l_forearm"])
     assert mmap.landmarks["r_hip"].static["method"] == "harrington"
     assert mmap.landmarks["r_hip"].static.get("sacral") == (["VSAC"] if case == "helen_hayes" else None)
     assert mmap.landmarks["neck"].static.get("method", "mid") == ("mid" if full or case == "opensim_c3d" else "above_hips")
     assert mmap.landmarks["r_knee"].static["mid"] == (["RKJC"] if case == "cgm_virtual" else
                                                       ["R_FLE"] if case == "isb" else
+                                                      ["R.Knee"] if case == "rajagopal" else
                                                       ["RLFC", "RMFC"] if case == "opensim_c3d" else ["RKNE"])
     model, geom = build_subject_model(mmap, data, 70.0, height_m=1.75)
     assert 0.40 < geom.thigh < 0.50 and 0.40 < geom.shank < 0.48
@@ -353,7 +374,8 @@ def test_shipped_maps_resolve_on_their_marker_sets(case):
 
 @pytest.mark.parametrize("case,expected", [("pig_full", "plug-in-gait"), ("pig_lower", "plug-in-gait"),
                                            ("isb", "isb-fullbody"), ("opensim", "opensim-gait"),
-                                           ("opensim_c3d", "opensim-c3d"), ("helen_hayes", "plug-in-gait")])
+                                           ("opensim_c3d", "opensim-c3d"), ("helen_hayes", "plug-in-gait"),
+                                           ("rajagopal", "rajagopal")])
 def test_auto_map_picks_the_shipped_map_of_the_marker_set(case, expected):
     if case == "opensim":
         from gaitfd.io.trc import read_trc
@@ -361,7 +383,8 @@ def test_auto_map_picks_the_shipped_map_of_the_marker_set(case, expected):
         data = read_trc(default_trial_path().parent / "subject01_static.trc")
     else:
         data = md({"pig_full": pig_markers(), "pig_lower": pig_markers(lower_only=True), "isb": isb_markers(),
-                   "opensim_c3d": opensim_c3d_markers(), "helen_hayes": helen_hayes_markers()}[case], name="walk.c3d")
+                   "opensim_c3d": opensim_c3d_markers(), "helen_hayes": helen_hayes_markers(),
+                   "rajagopal": rajagopal_markers()}[case], name="walk.c3d")
     mmap, note = choose_marker_map(data, data)
     assert mmap.name == expected and f"marker map: {expected}" in note
 

@@ -128,14 +128,52 @@ def read_external_loads(xml_path: str | os.PathLike) -> dict[str, ForceColumns]:
     return {foot: found[foot] for foot in FEET}
 
 
-def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns]) -> ForceData:
-    """Read the per-foot ground reactions from an OpenSim .mot/.sto file (N, m, N·m, ground).
+_SIDE_TOKEN = {"r": "r", "right": "r", "l": "l", "left": "l"}
+
+
+def columns_by_name(names, path) -> dict[str, ForceColumns]:
+    """{"r", "l": ForceColumns} from column names that say the side (OpenSim's and AddBiomechanics'
+    ``ground_force_r_vx``, ``ground_force_r_px``, ``ground_torque_r_x``; ``R_GRF_Fx`` style too):
+    per side one force, one point and at most one torque triple. A ``UserError`` naming what was
+    found when the names do not tell."""
+    triples = sorted({n[:-1] for n in names if n[-1:].lower() == "x"
+                      and all(n[:-1] + a in names for a in (n[-1] == "x" and "yz" or "YZ"))})
+    found: dict[str, dict[str, list[str]]] = {"r": {}, "l": {}}
+    for prefix in triples:
+        words = [w for w in re.split(r"[^a-z]+", prefix.lower()) if w]
+        sides = {_SIDE_TOKEN[w] for w in words if w in _SIDE_TOKEN}
+        if len(sides) != 1:
+            continue
+        text = "_".join(words)
+        kind = ("torque" if "torque" in text or "moment" in words or words[-1] in ("m", "t")
+                else "point" if "cop" in words or words[-1] == "p" or "point" in text
+                else "force" if "force" in text or "grf" in words or words[-1] in ("v", "f") else None)
+        if kind:
+            found[sides.pop()].setdefault(kind, []).append(prefix)
+    out = {}
+    for foot in FEET:
+        k = found[foot]
+        if len(k.get("force", [])) != 1 or len(k.get("point", [])) != 1 or len(k.get("torque", [])) > 1:
+            seen = ", ".join(f"{f}: {kind} {p}" for f in FEET for kind, ps in found[f].items() for p in ps)
+            raise UserError(path, "the column names do not say which force, point and torque belong to which foot"
+                            + (f" (found {seen})" if seen else ""),
+                            "add external_loads = \"<OpenSim ExternalLoads>.xml\" or [forces.right] and "
+                            "[forces.left] tables with force, point (and torque) column prefixes")
+        out[foot] = ForceColumns(k["force"][0], k["point"][0], (k.get("torque") or [None])[0])
+    return out
+
+
+def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | None) -> ForceData:
+    """Read the per-foot ground reactions from an OpenSim .mot/.sto file (N, m, N·m, ground);
+    ``columns`` None: from the column names (:func:`columns_by_name`).
 
     A NaN point of application is replaced by 0 where the foot carries less than ``UNLOADED_N``
     (its torque then set to 0 too); any other NaN is an error.
     """
     path = Path(mot_path)
     table = read_sto(path)
+    if columns is None:
+        columns = columns_by_name(table.names, path)
     for foot, cols in columns.items():
         for name in cols.columns():
             if not table.has(name):

@@ -83,7 +83,7 @@ class TrialSpec:
     by default), marker_map_path: the map file (None for "auto"); vertical_axis: C3D lab up axis
     ("auto", "z", "y");
     forces_file None when the forces come from the markers' C3D; exactly one of external_loads /
-    force_columns is set for .mot/.sto forces; plate_feet: 0-based plates per foot (C3D) or None
+    force_columns is set for .mot/.sto forces, or neither (the columns' names say the feet); plate_feet: 0-based plates per foot (C3D) or None
     (default order r, l); treadmill_speed_mps None = auto, 0 = overground; window_start_s /
     window_end_s s or None = auto; lowpass_hz Hz.
     """
@@ -287,9 +287,7 @@ def _forces(c: Checker, forces: dict, markers_file: Path):
         xml = c.file(forces, "external_loads", "forces.external_loads", suffixes=(".xml",))
         return forces_file, xml, None, None
     if not has_explicit:
-        raise c.err("forces", "say which columns belong to which foot",
-                    "add external_loads = \"<OpenSim ExternalLoads>.xml\" or [forces.right] and "
-                    "[forces.left] tables with force, point (and torque) column prefixes")
+        return forces_file, None, None, None  # the columns' names say the feet (load_forces)
     columns = {}
     for foot, side in (("r", "right"), ("l", "left")):
         if side not in forces:
