@@ -126,6 +126,20 @@ def test_fewer_frames_than_numframes(write_trc, smooth):
     assert "short.trc" in e.value.where and "NumFrames = 100" in e.value.what and "60 data rows" in e.value.what
 
 
+def test_a_stretch_cut_out_with_its_header_left_as_it_was(write_trc, smooth):
+    """OpenSim's own example walk_free_01.trc: NumFrames = 900, frames 185–257 (OpenSim reads it)."""
+    t, names, xyz = smooth
+    path = write_trc("cut_out.trc", t, names, xyz * 1000, num_frames=900)
+    lines = path.read_text().splitlines()
+    k = next(i for i, line in enumerate(lines) if line.startswith("1\t"))
+    lines[k:] = [f"{int(line.split(chr(9))[0]) + 184}\t" + line.split("\t", 1)[1] for line in lines[k:]]
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.warns(UserWarning, match="NumFrames = 900 but the file holds frames 185–244 \\(60 rows"):
+        m = read_trc(path)
+    assert m.xyz.shape == (60, 3, 3)
+    np.testing.assert_allclose(m.xyz, xyz, atol=1e-6)
+
+
 def test_binary_file(tmp_path):
     path = tmp_path / "walk.trc"
     path.write_bytes(b"\x00\x01\x02C3D\x00" * 50)

@@ -73,6 +73,15 @@ def _row_cells(line: str, keep_trailing: bool = False) -> list[str]:
     return cells
 
 
+def _frame_numbers(rows) -> tuple[int, int] | None:
+    """(first, last) Frame# of the data rows when they count up one by one, else None."""
+    try:
+        first, last = (int(float(_row_cells(rows[k][1])[0])) for k in (0, -1))
+    except (ValueError, IndexError):
+        return None
+    return (first, last) if last - first + 1 == len(rows) else None
+
+
 def _positive(header: dict[str, str], key: str, path: Path, alt: str | None = None) -> float:
     text = header.get(key) or (header.get(alt) if alt else None)
     if text is None:
@@ -169,8 +178,13 @@ def read_trc(path: str | os.PathLike, *, max_gap_frames: int = MAX_GAP_FRAMES) -
         except ValueError:
             n_frames = None
         if n_frames is not None and len(rows) < n_frames:
-            raise UserError(path, f"header says NumFrames = {n_frames} but the file has {len(rows)} "
-                                  "data rows", "the file looks truncated")
+            frames = _frame_numbers(rows)
+            if frames is None or frames[0] <= 1:
+                raise UserError(path, f"header says NumFrames = {n_frames} but the file has {len(rows)} "
+                                      "data rows", "the file looks truncated")
+            # a stretch cut out of a longer record, its header left as it was (OpenSim reads it)
+            warnings.warn(f"{path}: header says NumFrames = {n_frames} but the file holds frames "
+                          f"{frames[0]}–{frames[1]} ({len(rows)} rows, every one complete): reading those")
         if n_frames is not None and len(rows) > n_frames:
             warnings.warn(f"{path}: header says NumFrames = {n_frames} but the file has {len(rows)} "
                           "data rows; reading all of them", stacklevel=2)
