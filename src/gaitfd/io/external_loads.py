@@ -136,8 +136,9 @@ def columns_by_name(names, path) -> dict[str, ForceColumns]:
     ``ground_force_r_vx``, ``ground_force_r_px``, ``ground_torque_r_x``; ``R_GRF_Fx`` style too):
     per side one force, one point and at most one torque triple. A ``UserError`` naming what was
     found when the names do not tell."""
-    triples = sorted({n[:-1] for n in names if n[-1:].lower() == "x"
-                      and all(n[:-1] + a in names for a in (n[-1] == "x" and "yz" or "YZ"))})
+    have = set(names)
+    triples = sorted(n[:-1] for n in have if n[-1:] in ("x", "X")
+                     and {n[:-1] + a for a in ("yz" if n[-1] == "x" else "YZ")} <= have)
     found: dict[str, dict[str, list[str]]] = {"r": {}, "l": {}}
     for prefix in triples:
         words = [w for w in re.split(r"[^a-z]+", prefix.lower()) if w]
