@@ -215,7 +215,7 @@ def run_cases(rep, subject, inv, feet, weights, cases, step_ms=1.0, grf_weights=
     """Run the cases (feet: a Feet; weights: case 2's or None for uniform; case3_weights: case 3's
     tuned weights or None; lost: a LossLimits, default the defaults) and build summary.json;
     returns (reference, {case: CaseResult}, summary)."""
-    from .analysis.metrics import captured_markers, captured_stance_slip, case_metrics
+    from .analysis.metrics import captured_markers, captured_stance_slip, case_metrics, grf_problems
     from .analysis.contact_timing import replay_timing, timing_problems
     from .simulate import CASES, LossLimits, build_reference, simulate_case
     from .variants import add_variants
@@ -266,6 +266,10 @@ def run_cases(rep, subject, inv, feet, weights, cases, step_ms=1.0, grf_weights=
         if problems:
             rep.info(f"gaitfd: warning: case {k}: the simulated feet do not meet the ground when the plates "
                      "say: " + "; ".join(problems))
+        problems = grf_problems(c)
+        if problems:
+            rep.info(f"gaitfd: warning: case {k}: the simulated ground reactions do not match the plates: "
+                     + "; ".join(problems))
     add_variants(summary, model, feet, ref, inv, done, case1_outputs)
     summary["settings"] = {**(settings or {}), "lost_when": lost.as_dict()}
     summary["process_wall_s"] = time.perf_counter() - t_wall

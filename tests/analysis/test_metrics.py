@@ -103,3 +103,16 @@ def test_captured_stance_slip_is_the_replayed_feet_sliding(subject_inverse):
             total += abs(xs[1] - xs[0]) / 2.0
         assert sum(slips[f]) == pytest.approx(total, rel=1e-3), f
         assert sum(slips[f]) > 0.005  # the captured stance feet slide under rigid soles
+
+
+def test_grf_problems_name_each_foot_and_kind():
+    from gaitfd.analysis.metrics import grf_problems
+
+    case = {"vertical_force_rmse_percent_bw": {"r": 31.6, "l": 12.0},
+            "peak_vertical_force_ratio": {"r": 1.87, "l": 1.2},
+            "start_peak_vertical_force_ratio": {"r": None, "l": 3.66}}
+    assert grf_problems(case) == ["right vertical force 32 % BW RMS off", "right peak 1.9 × the measured one",
+                                  "left first-50-ms peak 3.7 × the measured one"]
+    assert grf_problems({"vertical_force_rmse_percent_bw": {"r": 9.1, "l": 11.1},
+                         "peak_vertical_force_ratio": {"r": 1.07, "l": 0.98},
+                         "start_peak_vertical_force_ratio": {"r": 1.45, "l": 0.77}}) == []

@@ -127,6 +127,8 @@ def test_report_reads_like_a_results_section(tmp_path, figure_files):
     assert ("Case 2: the simulated feet do not meet the ground when the plates say: right toe-off 49 ms early; "
             "right foot: 3 contact event(s) the plates do not have (110 ms in contact while its plate reads "
             "zero)") in text and "Case 1: the simulated feet" not in text
+    assert ("the simulated ground reactions do not match the plates: right first-50-ms peak 1.9 × the measured "
+            "one (warned beyond 20 % BW RMS or 1.5 × the measured peak)") in text
     assert "Cp = 1000 s⁻², Cv = 63.2 s⁻¹, Kp = 1000 s⁻¹" in text
     assert "Other figures" in text                     # a figure of no section is still shown
     visible = _visible(text)

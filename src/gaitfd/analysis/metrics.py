@@ -202,3 +202,23 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
                                    "simulation's ends are not scored (the other side of them is not simulated)",
                            **contact_timing(tr.t, result.wrench[:, :, 1], fn_meas, bw, simulated_span(tr.t))},
     }
+
+
+GRF_WARN_PCT_BW = 20.0   # a foot's vertical GRF RMSE (% BW) beyond this is warned about …
+PEAK_WARN_RATIO = 1.5    # … and so is a simulated peak vertical force beyond this × the measured one
+
+
+def grf_problems(case: dict) -> list[str]:
+    """Why a case's simulated ground reactions (its :func:`case_metrics`) do not match the plates,
+    one phrase per foot and kind (empty when they do): a vertical RMSE beyond GRF_WARN_PCT_BW,
+    a peak beyond PEAK_WARN_RATIO × the measured one (in the window, and in its first 50 ms)."""
+    out = []
+    for f, side in zip(("r", "l"), ("right", "left")):
+        v = (case.get("vertical_force_rmse_percent_bw") or {}).get(f)
+        if v is not None and v > GRF_WARN_PCT_BW:
+            out.append(f"{side} vertical force {v:.0f} % BW RMS off")
+        for key, where in (("peak_vertical_force_ratio", "peak"), ("start_peak_vertical_force_ratio", "first-50-ms peak")):
+            r = (case.get(key) or {}).get(f)
+            if r is not None and r > PEAK_WARN_RATIO:
+                out.append(f"{side} {where} {r:.1f} × the measured one")
+    return out

@@ -18,6 +18,7 @@ from gaitfd import __version__
 from gaitfd.io.atomic import atomic_write_text
 
 from .contact_timing import timing_problems
+from .metrics import GRF_WARN_PCT_BW, PEAK_WARN_RATIO, grf_problems
 from .report_format import case_sort_key, coordinate_qty, e, get, image, label, number, qty, table
 
 #: The paper's Table 3 (Mouzo et al. 2015): point RMSE of each case (m).
@@ -202,6 +203,10 @@ def _warnings(summary: Mapping, cases: Mapping) -> str:
         if problems:
             items.append(f"Case {k}: the simulated feet do not meet the ground when the plates say: "
                          + "; ".join(problems) + " (the case's contact_timing in summary.json).")
+        problems = grf_problems(cases[k])
+        if problems:
+            items.append(f"Case {k}: the simulated ground reactions do not match the plates: " + "; ".join(problems)
+                         + f" (warned beyond {GRF_WARN_PCT_BW:.0f} % BW RMS or {PEAK_WARN_RATIO:g} × the measured peak).")
     fixed = get(summary, "ik", "fixed_coordinates") or []
     if fixed:
         items.append("Kept at neutral (no landmarks): " + ", ".join(label(c) for c in fixed) + ".")
