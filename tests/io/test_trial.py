@@ -178,12 +178,17 @@ def test_explicit_columns_equal_external_loads(trial_copy):
     assert e.where.endswith("subject01_walk_grf.mot") and "no column '2_ground_force_vx'" in e.what
 
 
+@pytest.mark.filterwarnings("ignore:.*force plate")
 def test_forces_without_xml_take_the_feet_from_the_column_names(trial_copy):
-    """Without external_loads the columns' names must say the side (the shipped file's do not:
-    ``ground_force_v``, ``1_ground_force_v``); OpenSim's ``ground_force_r_v`` style do."""
+    """Without external_loads, columns whose names say the side (``ground_force_r_v``) go to that
+    foot; names that say none (the shipped file's ``ground_force_v``, ``1_ground_force_v``) are
+    force plates, handed to the feet standing on them (test_subject_from_plates_of_a_mot)."""
     via_xml = load_trial(load_trial_spec(trial_copy)).forces
-    e = error_of(edit(trial_copy, r"^external_loads = .*\n", ""))
-    assert e.where.endswith("subject01_walk_grf.mot") and "column names do not say" in e.what
+    plates = load_trial(load_trial_spec(edit(trial_copy, r"^external_loads = .*\n", ""))).forces
+    assert plates.feet == {} and len(plates.plates) == len(plates.plate_corners) == 2
+    for k, foot in enumerate("rl"):  # ground_force_v is the right foot's, 1_ground_force_v the left's
+        np.testing.assert_array_equal(plates.plates[k].force, via_xml.feet[foot].force)
+        assert plates.plate_corners[k].shape == (4, 3)
     mot = trial_copy.parent / "subject01_walk_grf.mot"
     names = {"ground_force_v": "ground_force_r_v", "ground_force_p": "ground_force_r_p",
              "ground_torque_": "ground_torque_r_", "1_ground_force_v": "ground_force_l_v",
@@ -207,3 +212,29 @@ def test_invalid_toml_and_table_type(trial_copy):
     trial_copy.write_text('name = "x"\nmass_kg = 70\nmarkers = "walk.trc"\n')
     e = error_of(trial_copy)
     assert e.where.endswith(": markers") and e.what == "must be a table ([markers]), got a string ('walk.trc')"
+
+
+@pytest.mark.filterwarnings("ignore:.*force plate")
+def test_subject_from_plates_of_a_mot(trial_copy):
+    """The shipped trial without its ExternalLoads file: its two wrenches, read as plates, go to the
+    feet standing on them, and the prepared forces are the xml's to the bit."""
+    from gaitfd.subject import check_inputs
+
+    via_xml = check_inputs(load_trial(load_trial_spec(trial_copy))).forces
+    checked = check_inputs(load_trial(load_trial_spec(edit(trial_copy, r"^external_loads = .*\n", ""))))
+    assert [(c["plate"], c["foot"]) for c in checked.inputs["plates"]][:4] == [(0, "r"), (1, "l"), (0, "r"), (1, "l")]
+    for foot in "rl":
+        a, b = via_xml.feet[foot], checked.forces.feet[foot]
+        np.testing.assert_array_equal(a[:, 1], b[:, 1])
+        loaded = a[:, 1] > 20.0
+        np.testing.assert_array_equal(a[loaded], b[loaded])
+
+
+def test_mot_columns_that_say_no_foot(trial_copy):
+    mot = trial_copy.parent / "subject01_walk_grf.mot"
+    lines = mot.read_text().splitlines(keepends=True)
+    k = next(i for i, line in enumerate(lines) if line.startswith("time"))
+    lines[k] = lines[k].replace("_p", "_q")  # forces with no point of application
+    mot.write_text("".join(lines))
+    e = error_of(edit(trial_copy, r"^external_loads = .*\n", ""))
+    assert e.where.endswith("subject01_walk_grf.mot") and "column names do not say" in e.what

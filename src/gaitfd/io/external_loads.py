@@ -131,6 +131,16 @@ def read_external_loads(xml_path: str | os.PathLike) -> dict[str, ForceColumns]:
 _SIDE_TOKEN = {"r": "r", "right": "r", "l": "l", "left": "l"}
 
 
+def _words(prefix: str) -> list[str]:
+    return [w for w in re.split(r"[^a-z]+", prefix.lower()) if w]
+
+
+def _side(prefix: str) -> str | None:
+    """"r" or "l" when a column prefix names one side (``ground_force_r_v``, ``L_GRF_F``), else None."""
+    sides = {_SIDE_TOKEN[w] for w in _words(prefix) if w in _SIDE_TOKEN}
+    return sides.pop() if len(sides) == 1 else None
+
+
 def columns_by_name(names, path) -> dict[str, ForceColumns]:
     """{"r", "l": ForceColumns} from column names that say the side (OpenSim's and AddBiomechanics'
     ``ground_force_r_vx``, ``ground_force_r_px``, ``ground_torque_r_x``; ``R_GRF_Fx`` style too):
@@ -141,16 +151,16 @@ def columns_by_name(names, path) -> dict[str, ForceColumns]:
                      and {n[:-1] + a for a in ("yz" if n[-1] == "x" else "YZ")} <= have)
     found: dict[str, dict[str, list[str]]] = {"r": {}, "l": {}}
     for prefix in triples:
-        words = [w for w in re.split(r"[^a-z]+", prefix.lower()) if w]
-        sides = {_SIDE_TOKEN[w] for w in words if w in _SIDE_TOKEN}
-        if len(sides) != 1:
+        side = _side(prefix)
+        if side is None:
             continue
+        words = _words(prefix)
         text = "_".join(words)
         kind = ("torque" if "torque" in text or "moment" in words or words[-1] in ("m", "t")
                 else "point" if "cop" in words or words[-1] == "p" or "point" in text
                 else "force" if "force" in text or "grf" in words or words[-1] in ("v", "f") else None)
         if kind:
-            found[sides.pop()].setdefault(kind, []).append(prefix)
+            found[side].setdefault(kind, []).append(prefix)
     out = {}
     for foot in FEET:
         k = found[foot]
@@ -164,22 +174,75 @@ def columns_by_name(names, path) -> dict[str, ForceColumns]:
     return out
 
 
+def plate_columns(names) -> list[ForceColumns]:
+    """One ForceColumns per force plate when the names pair each force with its point but say no
+    side: OpenSim's ``ground_force_v`` / ``ground_force_p`` / ``ground_torque_`` (``1_…``, ``2_…``
+    for the other plates). [] when there is none."""
+    have = set(names)
+    out = []
+    def order(f):  # ground_force_v, 1_ground_force_v, 2_ground_force_v …
+        digits = re.findall(r"\d+", f)
+        return (int(digits[0]) if digits else -1, f)
+
+    for f in sorted((n[:-1] for n in have if n.endswith("vx")), key=order):
+        point, torque = f[:-1] + "p", f.replace("force_v", "torque_")
+        if "force" in _words(f) and all(f + a in have and point + a in have for a in "yz") and point + "x" in have:
+            out.append(ForceColumns(f, point, torque if torque != f and all(torque + a in have for a in "xyz") else None))
+    return out
+
+
+PLATE_MARGIN_M = 0.1  # a plate read from a .mot is the box its loaded CoP covers, this much wider
+
+
+def _wrench(table, cols: ForceColumns, path: Path) -> FootWrench:
+    def block(prefix: str) -> np.ndarray:
+        return np.column_stack([table.column(prefix + a) for a in "xyz"])
+
+    force, point = block(cols.force_identifier), block(cols.point_identifier)
+    torque = block(cols.torque_identifier) if cols.torque_identifier else np.zeros_like(force)
+    unloaded = np.abs(force[:, 1]) < UNLOADED_N
+    for arr in (point, torque):
+        arr[np.isnan(arr).any(axis=1) & unloaded] = 0.0
+    for arr, prefix in ((force, cols.force_identifier), (point, cols.point_identifier),
+                        (torque, cols.torque_identifier)):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            r, c = np.argwhere(bad)[0]
+            raise UserError(path, f"column {prefix}{'xyz'[c]} is not finite at t = {table.time[r]:g} s")
+    return FootWrench(force=force, point=point, torque=torque)
+
+
+def _outline(w: FootWrench, on_N: float = 20.0) -> np.ndarray:
+    """(4, 3) m corners of the horizontal box the plate's loaded CoP covers, PLATE_MARGIN_M wider."""
+    loaded = w.force[:, 1] >= on_N
+    cop = w.point[loaded] if loaded.any() else w.point[:1]
+    lo, hi = cop[:, [0, 2]].min(axis=0) - PLATE_MARGIN_M, cop[:, [0, 2]].max(axis=0) + PLATE_MARGIN_M
+    y = float(np.median(cop[:, 1]))
+    return np.array([[hi[0], y, hi[1]], [lo[0], y, hi[1]], [lo[0], y, lo[1]], [hi[0], y, lo[1]]])
+
+
 def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | None) -> ForceData:
-    """Read the per-foot ground reactions from an OpenSim .mot/.sto file (N, m, N·m, ground);
-    ``columns`` None: from the column names (:func:`columns_by_name`).
+    """Read the ground reactions from an OpenSim .mot/.sto file (N, m, N·m, ground), per foot.
+    ``columns`` None: from the column names (:func:`columns_by_name`); names that say no side but
+    pair forces with points (:func:`plate_columns`) give force plates instead, which
+    ``gaitfd.prep.plates`` hands to the feet standing on them (each plate's outline: the box its
+    loaded centre of pressure covers).
 
     A NaN point of application is replaced by 0 where the foot carries less than ``UNLOADED_N``
     (its torque then set to 0 too); any other NaN is an error.
     """
     path = Path(mot_path)
     table = read_sto(path)
+    plates = []
     if columns is None:
-        columns = columns_by_name(table.names, path)
-    for foot, cols in columns.items():
+        sided = any(_side(n[:-1]) for n in table.names if n[-1:] in ("x", "X"))
+        plates = [] if sided else plate_columns(table.names)
+        columns = {} if plates else columns_by_name(table.names, path)
+    for key, cols in [*columns.items(), *((f"plate {k}", c) for k, c in enumerate(plates))]:
         for name in cols.columns():
             if not table.has(name):
-                raise UserError(path, f"no column {name!r} (the {'right' if foot == 'r' else 'left'} "
-                                      "foot's force data)",
+                what = f"the {'right' if key == 'r' else 'left'} foot's" if key in FEET else f"{key}'s"
+                raise UserError(path, f"no column {name!r} ({what} force data)",
                                 "check the identifiers in the ExternalLoads file or [forces.right]/[forces.left]")
     if table.time.size < 2:
         raise UserError(path, "force data needs at least 2 rows")
@@ -188,23 +251,12 @@ def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | 
         k = int(np.flatnonzero(step <= 0)[0])
         raise UserError(path, f"time is not increasing: row {k + 2} has t = {table.time[k + 1]:g} s "
                               f"after t = {table.time[k]:g} s")
-    feet = {}
-    for foot, cols in columns.items():
-        def block(prefix: str) -> np.ndarray:
-            return np.column_stack([table.column(prefix + a) for a in "xyz"])
-
-        force, point = block(cols.force_identifier), block(cols.point_identifier)
-        torque = block(cols.torque_identifier) if cols.torque_identifier else np.zeros_like(force)
-        unloaded = np.abs(force[:, 1]) < UNLOADED_N
-        for arr, prefix in ((point, cols.point_identifier), (torque, cols.torque_identifier)):
-            fix = np.isnan(arr).any(axis=1) & unloaded
-            arr[fix] = 0.0
-        for arr, prefix in ((force, cols.force_identifier), (point, cols.point_identifier),
-                            (torque, cols.torque_identifier)):
-            bad = ~np.isfinite(arr)
-            if bad.any():
-                r, c = np.argwhere(bad)[0]
-                raise UserError(path, f"column {prefix}{'xyz'[c]} is not finite at t = {table.time[r]:g} s")
-        feet[foot] = FootWrench(force=force, point=point, torque=torque)
     time, rate = regular_time(table.time)
+    if plates:
+        wrenches = tuple(_wrench(table, c, path) for c in plates)
+        note = (f"{path}: the force columns' names say no side: {len(plates)} force plate(s) "
+                f"({', '.join(c.force_identifier for c in plates)}) go to the feet standing on them")
+        return ForceData(time=time, feet={}, rate_hz=rate, source=path, plates=wrenches,
+                         plate_corners=tuple(_outline(w) for w in wrenches), notes=(note,))
+    feet = {foot: _wrench(table, cols, path) for foot, cols in columns.items()}
     return ForceData(time=time, feet=feet, rate_hz=rate, source=path)
