@@ -412,3 +412,20 @@ def test_marker_labels_in_another_case_take_the_maps_spelling():
     np.testing.assert_array_equal(fixed.marker("RASI"), data.marker("rasi"))
     both = md({**names, "RASI": names["rasi"]}, name="walk.c3d")   # the exact name wins; rasi stays
     assert match_marker_case(mmap, both).names.count("RASI") == 1
+
+
+def test_marker_labels_with_other_separators_take_the_maps_spelling():
+    """ISB names written R.IAS / LIAS / l fcc (CAST and IOR files) for the map's R_IAS, L_IAS,
+    L_FCC, and the Rajagopal set's R_ASIS / LASIS for R.ASIS / L.ASIS: the maps still fit."""
+    names = {(k.replace("R_", "R.", 1) if k.startswith("R_") else k.replace("L_", "L", 1)): v
+             for k, v in isb_markers().items()}
+    names["l fcc"] = names.pop("LFCC")
+    data = md(names, name="walk.c3d")
+    mmap, _ = choose_marker_map(data, data)
+    assert mmap.name == "isb-fullbody"
+    from gaitfd.model.markers import match_marker_case
+    fixed = match_marker_case(mmap, data)
+    assert {"R_IAS", "L_IAS", "L_FCC"} <= set(fixed.names) and "l fcc" not in fixed.names
+    raj = {(k.replace(".", "_") if k.startswith("R.") else k.replace(".", "")): v for k, v in rajagopal_markers().items()}
+    data = md(raj, name="walk.c3d")
+    assert choose_marker_map(data, data)[0].name == "rajagopal"

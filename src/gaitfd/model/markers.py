@@ -6,6 +6,7 @@ Where the landmarks are, in the static trial and the motion: :mod:`gaitfd.model.
 from __future__ import annotations
 
 import difflib
+import re
 import tomllib
 from dataclasses import dataclass, field, replace
 from importlib import resources
@@ -254,10 +255,15 @@ def resolve_marker_map(mmap: MarkerMap, static: MarkerData, motion: MarkerData) 
     return MarkerMap(mmap.name, mmap.source, chosen, segs, {k: (v,) for k, v in chosen.items()}), notes
 
 
+def _spelling(name: str) -> str:
+    """A label without case and separators: ``R.ASIS``, ``R_ASIS``, ``r asis`` and ``RASIS`` alike."""
+    return re.sub(r"[\s._\-]", "", name.lower())
+
+
 def match_marker_case(mmap: MarkerMap, md: MarkerData | None) -> MarkerData | None:
-    """The data with each marker the map names but the file spells in another case (``lasi`` for
-    ``LASI``) renamed to the map's spelling; only where the exact name is absent and one label
-    matches."""
+    """The data with each marker the map names but the file spells otherwise (in another case or
+    with other separators: ``lasi`` for ``LASI``, ``R_IAS`` or ``R.IAS`` for ``RIAS``) renamed to
+    the map's spelling; only where the exact name is absent and one label matches."""
     if md is None:
         return None
     alts = mmap.options()
@@ -265,7 +271,7 @@ def match_marker_case(mmap: MarkerMap, md: MarkerData | None) -> MarkerData | No
               | {m for ms in mmap.segment_markers.values() for m in ms})
     names, rename = list(md.names), {}
     for w in wanted - set(names):
-        hits = [n for n in names if n.lower() == w.lower() and n not in wanted]
+        hits = [n for n in names if _spelling(n) == _spelling(w) and n not in wanted]
         if len(hits) == 1 and hits[0] not in rename:
             rename[hits[0]] = w
     if not rename:
