@@ -229,7 +229,7 @@ CASES = [
          T(lambda t: (trc_blank(f(WALK)(t), "Sternum", slice(40, 80)), window(t, 0.618, 1.852))), "window"),
     Case("trc_z_up", T(lambda t: trc_z_up(f(WALK)(t))), WALK),
     Case("map_auto_none_fits",
-         T(lambda t: (replace(t, 'map = "opensim-gait"', ""), trc_rename(f(WALK)(t), "R.ASIS", "RASIS"))), WALK),
+         T(lambda t: (replace(t, 'map = "opensim-gait"', ""), trc_rename(f(WALK)(t), "R.ASIS", "R.Pelvis.Front"))), WALK),
     Case("static_cluster_marker_absent",
          T(lambda t: trc_rename(f(STATIC)(t), "R.Thigh.Rear", "R.Thigh.Back")), STATIC),
     # ---- the force file
