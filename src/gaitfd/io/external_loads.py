@@ -178,16 +178,16 @@ def plate_columns(names) -> list[ForceColumns]:
     """One ForceColumns per force plate when the names pair each force with its point but say no
     side: OpenSim's ``ground_force_v`` / ``ground_force_p`` / ``ground_torque_`` (``1_…``, ``2_…``
     for the other plates). [] when there is none."""
-    have = set(names)
-    out = []
     def order(f):  # ground_force_v, 1_ground_force_v, 2_ground_force_v …
         digits = re.findall(r"\d+", f)
         return (int(digits[0]) if digits else -1, f)
 
+    have, out = set(names), []
     for f in sorted((n[:-1] for n in have if n.endswith("vx")), key=order):
         point, torque = f[:-1] + "p", f.replace("force_v", "torque_")
-        if "force" in _words(f) and all(f + a in have and point + a in have for a in "yz") and point + "x" in have:
-            out.append(ForceColumns(f, point, torque if torque != f and all(torque + a in have for a in "xyz") else None))
+        if "force" in _words(f) and all(f + a in have for a in "yz") and all(point + a in have for a in "xyz"):
+            has_torque = torque != f and all(torque + a in have for a in "xyz")
+            out.append(ForceColumns(f, point, torque if has_torque else None))
     return out
 
 
