@@ -6,14 +6,12 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 
 import numpy as np
 
 from .contact.sole_height import soles_from_walk
 from .errors import UserError
 from .io.data import MarkerData
-from .io.trc import true_runs
 from .io.trial import Trial
 from .model import ik
 from .model.landmarks import fill_from_clusters, motion_landmarks, static_landmarks
@@ -24,6 +22,7 @@ from .model.markers import (
 from .model.scaling import asymmetry_notes, build_subject_model, foot_landmark_locals
 from .model.segments import Model
 from .prep.heading import find_heading, rotate_forces, rotate_markers
+from .prep.marker_span import complete_span, used_span
 from .prep.mass import mass_check
 from .prep.plates import assign_plates
 from .prep.prepare import PreparedForces, prepare_forces
@@ -205,56 +204,6 @@ def _orient(mmap, markers, static, forces):
     return markers, static, forces, info
 
 
-def _complete_runs(mmap: MarkerMap, markers: MarkerData) -> tuple[list[int], list[tuple[int, int]]]:
-    """The indices of the markers the map uses, and the (start, stop) frame runs in which every one
-    of them is captured."""
-    used = [markers.index(m) for m in sorted(mmap.required_markers()) if m in markers.names]
-    return used, true_runs(np.all(np.isfinite(markers.xyz[:, used, :]), axis=(1, 2)))
-
-
-def _longest(runs: list[tuple[int, int]]) -> tuple[int, int]:
-    return max(runs, key=lambda r: r[1] - r[0])
-
-
-def _complete_span(mmap: MarkerMap, markers: MarkerData) -> tuple[float, float] | None:
-    """(first, last) time s of the longest stretch in which every marker the map uses is captured
-    (None if never)."""
-    runs = _complete_runs(mmap, markers)[1]
-    if not runs:
-        return None
-    a, b = _longest(runs)
-    return float(markers.time[a]), float(markers.time[b - 1])
-
-
-def _used_span(mmap: MarkerMap, markers: MarkerData, notes: list[str]):
-    """The markers cropped to the longest stretch of frames in which every marker the map uses is
-    captured (markers often leave the volume at a walk's ends; a gap too long to fill inside the
-    record leaves the longer side), with a note when that is not the whole record."""
-    where = str(markers.source or "markers")
-    used, runs = _complete_runs(mmap, markers)
-    if not runs:
-        raise UserError(where, "no frame in which every marker the marker map uses is captured",
-                        "check the marker map against the marker file")
-    a, b = _longest(runs)
-    n = markers.time.size
-    if len(runs) > 1:
-        gaps = []
-        for j in used:
-            miss = np.flatnonzero(~np.isfinite(markers.xyz[runs[0][0]:runs[-1][1], j, :]).all(axis=1)) + runs[0][0]
-            if miss.size:
-                gaps.append(f"{markers.names[j]} ({miss.size} frames in "
-                            f"{markers.time[miss[0]]:.3f}–{markers.time[miss[-1]]:.3f} s)")
-        notes.append(f"{Path(where).name}: markers the map uses have gaps too long to fill: {', '.join(gaps)}; "
-                     f"using the longest stretch with all of them, t = {markers.time[a]:.3f}–"
-                     f"{markers.time[b - 1]:.3f} s")
-    elif b - a < n:
-        notes.append(f"{Path(where).name}: markers the map uses are missing at the record's ends; using "
-                     f"t = {markers.time[a]:.3f}–{markers.time[b - 1]:.3f} s")
-    if b - a < n:
-        markers = replace(markers, time=markers.time[a:b].copy(), xyz=markers.xyz[a:b].copy())
-    return markers, (float(markers.time[0]), float(markers.time[-1]))
-
-
 def _foot_points(mlm: dict[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
     return {f: {k: mlm[f"{f}_{k}"] for k in ("ankle", "heel", "toe") if f"{f}_{k}" in mlm} for f in "rl"}
 
@@ -290,9 +239,9 @@ def check_inputs(trial: Trial) -> CheckedInputs:
         notes.extend(msg for name, msg in (md.filled if md is not None else ()) if name in used)
     notes.extend(trial.forces.notes)
     markers, static, raw_forces, inputs["heading"] = _orient(mmap, trial.markers, trial.static, trial.forces)
-    markers, gap_notes = fill_from_clusters(mmap, markers, _complete_span(mmap, markers))
+    markers, gap_notes = fill_from_clusters(mmap, markers, complete_span(mmap, markers))
     notes.extend(gap_notes)
-    markers, marker_span = _used_span(mmap, markers, notes)
+    markers, marker_span = used_span(mmap, markers, notes)
     if static is None:
         feet = _foot_marker_names(mmap)
         left = {m for n, lm in mmap.landmarks.items() if n in ("l_ankle", "l_heel", "l_toe")

@@ -249,7 +249,7 @@ def test_mass_check_warns_and_takes_the_plates_mass(synthetic):
 
 def test_a_gap_too_long_to_fill_leaves_the_longer_side(tmp_path):
     from gaitfd.model.markers import load_marker_map
-    from gaitfd.subject import _used_span
+    from gaitfd.prep.marker_span import used_span
 
     p = tmp_path / "map.toml"
     p.write_text('[landmarks.r_knee]\nstatic = {mid = ["A"]}\nclusters = [["A"]]\n'
@@ -261,7 +261,7 @@ def test_a_gap_too_long_to_fill_leaves_the_longer_side(tmp_path):
     xyz[100:130, 0] = np.nan    # A missing for 0.3 s inside
     md = MarkerData(time=t, names=("A", "B"), xyz=xyz, rate_hz=100.0, source=Path("walk.c3d"))
     notes = []
-    out, span = _used_span(mmap, md, notes)
+    out, span = used_span(mmap, md, notes)
     assert span == pytest.approx((1.30, 2.99)) and out.xyz.shape[0] == 170
     # (B's gap at the record's start is no gap inside it)
     assert notes == ["walk.c3d: markers the map uses have gaps too long to fill: A (30 frames in 1.000–1.290 s); "

@@ -141,16 +141,20 @@ def _side(prefix: str) -> str | None:
     return sides.pop() if len(sides) == 1 else None
 
 
+def triples(names) -> list[str]:
+    """The prefixes of the column names that come as x, y, z (or X, Y, Z) triples, sorted."""
+    have = set(names)
+    return sorted(n[:-1] for n in have if n[-1:] in ("x", "X")
+                  and {n[:-1] + a for a in ("yz" if n[-1] == "x" else "YZ")} <= have)
+
+
 def columns_by_name(names, path) -> dict[str, ForceColumns]:
     """{"r", "l": ForceColumns} from column names that say the side (OpenSim's and AddBiomechanics'
     ``ground_force_r_vx``, ``ground_force_r_px``, ``ground_torque_r_x``; ``R_GRF_Fx`` style too):
     per side one force, one point and at most one torque triple. A ``UserError`` naming what was
     found when the names do not tell."""
-    have = set(names)
-    triples = sorted(n[:-1] for n in have if n[-1:] in ("x", "X")
-                     and {n[:-1] + a for a in ("yz" if n[-1] == "x" else "YZ")} <= have)
     found: dict[str, dict[str, list[str]]] = {"r": {}, "l": {}}
-    for prefix in triples:
+    for prefix in triples(names):
         side = _side(prefix)
         if side is None:
             continue
@@ -182,12 +186,11 @@ def plate_columns(names) -> list[ForceColumns]:
         digits = re.findall(r"\d+", f)
         return (int(digits[0]) if digits else -1, f)
 
-    have, out = set(names), []
-    for f in sorted((n[:-1] for n in have if n.endswith("vx")), key=order):
+    have, out = set(triples(names)), []
+    for f in sorted((t for t in have if t.endswith("v") and "force" in _words(t)), key=order):
         point, torque = f[:-1] + "p", f.replace("force_v", "torque_")
-        if "force" in _words(f) and all(f + a in have for a in "yz") and all(point + a in have for a in "xyz"):
-            has_torque = torque != f and all(torque + a in have for a in "xyz")
-            out.append(ForceColumns(f, point, torque if has_torque else None))
+        if point in have:
+            out.append(ForceColumns(f, point, torque if torque != f and torque in have else None))
     return out
 
 
@@ -235,8 +238,7 @@ def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | 
     table = read_sto(path)
     plates = []
     if columns is None:
-        sided = any(_side(n[:-1]) for n in table.names if n[-1:] in ("x", "X"))
-        plates = [] if sided else plate_columns(table.names)
+        plates = [] if any(map(_side, triples(table.names))) else plate_columns(table.names)
         columns = {} if plates else columns_by_name(table.names, path)
     for key, cols in [*columns.items(), *((f"plate {k}", c) for k, c in enumerate(plates))]:
         for name in cols.columns():

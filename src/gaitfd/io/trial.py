@@ -82,9 +82,10 @@ class TrialSpec:
     height_m m or None; sex "male" | "female"; marker_map: the map name or path as written ("auto"
     by default), marker_map_path: the map file (None for "auto"); vertical_axis: C3D lab up axis
     ("auto", "z", "y");
-    forces_file None when the forces come from the markers' C3D; exactly one of external_loads /
-    force_columns is set for .mot/.sto forces, or neither (the columns' names say the feet); plate_feet: 0-based plates per foot (C3D) or None
-    (default order r, l); treadmill_speed_mps None = auto, 0 = overground; window_start_s /
+    forces_file None when the forces come from the markers' C3D; for .mot/.sto forces one of
+    external_loads / force_columns, or neither (the columns' names say the feet, or are plates:
+    :func:`gaitfd.io.external_loads.load_forces`); plate_feet: 0-based plates per foot (C3D) or
+    None (default order r, l); treadmill_speed_mps None = auto, 0 = overground; window_start_s /
     window_end_s s or None = auto; lowpass_hz Hz.
     """
 

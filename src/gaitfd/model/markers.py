@@ -270,8 +270,9 @@ def match_marker_case(mmap: MarkerMap, md: MarkerData | None) -> MarkerData | No
     wanted = ({m for lms in alts.values() for lm in lms for m in (*lm.static_names(), *lm.motion_names())}
               | {m for ms in mmap.segment_markers.values() for m in ms})
     names, rename = list(md.names), {}
+    spelled = [(n, _spelling(n)) for n in names if n not in wanted]
     for w in wanted - set(names):
-        hits = [n for n in names if _spelling(n) == _spelling(w) and n not in wanted]
+        hits = [n for n, sp in spelled if sp == _spelling(w)]
         if len(hits) == 1 and hits[0] not in rename:
             rename[hits[0]] = w
     if not rename:
