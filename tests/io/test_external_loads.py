@@ -150,3 +150,51 @@ def test_columns_by_name():
         columns_by_name(xyz("ground_force_r_v", "ground_force_r_p", "ground_force_v", "ground_force_p"), "c.mot")
     with pytest.raises(UserError, match="do not say"):  # two forces on one side
         columns_by_name(xyz("r_force_1_v", "r_force_2_v", "r_cop", "l_force_v", "l_cop"), "d.mot")
+
+
+def _moment_about_origin(w):
+    return w.torque + np.cross(w.point, w.force)
+
+
+@pytest.mark.parametrize("style", ["osimC3D", "C3DFileAdapter"])
+def test_plates_as_opensims_c3d_tools_write_them(tmp_path, style):
+    """Plates as osimC3D.writeMOT (``ground_force_1_vx``, ``ground_moment_1_mx``) or C3DFileAdapter
+    (``f1_1``, ``p1_1``, ``m1_1``) write them with ForceLocation 0: each plate's origin, fixed, with
+    the moment about it, in mm and N·mm. Read back: the same wrench (force, and moment about any
+    point), with the centre of pressure on the plane of the origin."""
+    feet = load_forces(MOT, read_external_loads(XML))
+    origins = {"r": np.array([0.8, -0.0075, 0.25]), "l": np.array([0.8, -0.0075, -0.25])}
+    cols = {}
+    for k, foot in enumerate("rl", start=1):
+        w, o = feet.feet[foot], origins[foot]
+        moment = _moment_about_origin(w) - np.cross(o, w.force)
+        names = ((f"ground_force_{k}_v", f"ground_force_{k}_p", f"ground_moment_{k}_m") if style == "osimC3D"
+                 else (f"f{k}_", f"p{k}_", f"m{k}_"))
+        axes = "xyz" if style == "osimC3D" else "123"
+        for name, block in zip(names, (w.force, np.tile(1000 * o, (len(w.force), 1)), 1000 * moment)):
+            cols.update({name + a: block[:, j] for j, a in enumerate(axes)})
+    path = tmp_path / "plates.mot"
+    with path.open("w") as f:
+        f.write(f"nColumns={len(cols) + 1}\nnRows={feet.time.size}\nendheader\n" + "\t".join(["time", *cols]) + "\n")
+        np.savetxt(f, np.column_stack([feet.time, *cols.values()]), delimiter="\t", fmt="%.10g")
+    plates = load_forces(path, None)
+    assert plates.feet == {} and len(plates.plates) == 2
+    assert sum("fixed" in n for n in plates.notes) == 2 and sum("read as mm" in n for n in plates.notes) == 2
+    for foot, plate in zip("rl", plates.plates):
+        w = feet.feet[foot]
+        loaded = w.force[:, 1] >= 20.0
+        np.testing.assert_allclose(plate.force, w.force, rtol=1e-8, atol=1e-6)
+        np.testing.assert_allclose(_moment_about_origin(plate)[loaded], _moment_about_origin(w)[loaded], atol=1e-4)
+        np.testing.assert_allclose(plate.point[loaded, 1], -0.0075)
+        assert np.abs(plate.torque[loaded][:, [0, 2]]).max() < 1e-9   # all of the moment is in the CoP but the free one
+
+
+def test_a_fixed_point_without_moments_is_refused(tmp_path):
+    xyz = lambda *ps: [p + a for p in ps for a in "xyz"]  # noqa: E731
+    t = np.linspace(0, 1, 11)
+    data = np.column_stack([t, np.zeros(11), np.full(11, 700.0), np.zeros(11), np.full((11, 3), 0.5)])
+    path = tmp_path / "fixed.mot"
+    path.write_text("endheader\n" + "\t".join(["time", *xyz("ground_force_v", "ground_force_p")]) + "\n"
+                    + "\n".join("\t".join(f"{v:g}" for v in row) for row in data) + "\n")
+    with pytest.raises(UserError, match="does not move while loaded and there is no moment"):
+        load_forces(path, None)

@@ -32,7 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import FootWrench, ForceData, MarkerData, drop_duplicate_markers, marker_labels
+from gaitfd.io.data import (FootWrench, ForceData, MarkerData, cop_on_surface, drop_duplicate_markers,
+                            marker_labels)
 from gaitfd.io.trc import MAX_GAP_FRAMES, fill_marker_gaps, length_scale
 
 #: C3D lab vector -> gaitfd/OpenSim vector, per vertical axis: new = R @ old.
@@ -251,25 +252,6 @@ def unloaded_baseline(fy: np.ndarray) -> float | None:
         return None
     level = float(np.median(fy[quiet]))
     return level if 3.0 <= abs(level) <= 150.0 else None
-
-
-def cop_on_surface(force: np.ndarray, moment: np.ndarray, centre: np.ndarray, unloaded_n: float):
-    """(point, torque) (n, 3) of a wrench given as force and moment about the origin (n, 3): the
-    centre of pressure on the horizontal surface through ``centre`` and the free (vertical) moment;
-    where the vertical force is below ``unloaded_n``, ``centre`` and 0."""
-    h = float(centre[1])
-    fy = force[:, 1]
-    loaded = np.abs(fy) >= unloaded_n
-    safe = np.where(loaded, fy, 1.0)
-    point = np.empty_like(force)
-    point[:, 0] = (moment[:, 2] + h * force[:, 0]) / safe
-    point[:, 1] = h
-    point[:, 2] = (h * force[:, 2] - moment[:, 0]) / safe
-    torque = np.zeros_like(force)
-    torque[:, 1] = moment[:, 1] - (point[:, 2] * force[:, 0] - point[:, 0] * force[:, 2])
-    point[~loaded] = centre
-    torque[~loaded] = 0.0
-    return point, torque
 
 
 def combine_wrenches(parts, unloaded_n: float) -> FootWrench:

@@ -113,3 +113,22 @@ class ForceData:
     plate_corners: tuple[np.ndarray, ...] = ()
     vertical_axis: str | None = None
     notes: tuple[str, ...] = ()
+
+
+def cop_on_surface(force: np.ndarray, moment: np.ndarray, centre: np.ndarray, unloaded_n: float):
+    """(point, torque) (n, 3) of a wrench given as force and moment about the origin (n, 3): the
+    centre of pressure on the horizontal surface through ``centre`` and the free (vertical) moment;
+    where the vertical force is below ``unloaded_n``, ``centre`` and 0."""
+    h = float(centre[1])
+    fy = force[:, 1]
+    loaded = np.abs(fy) >= unloaded_n
+    safe = np.where(loaded, fy, 1.0)
+    point = np.empty_like(force)
+    point[:, 0] = (moment[:, 2] + h * force[:, 0]) / safe
+    point[:, 1] = h
+    point[:, 2] = (h * force[:, 2] - moment[:, 0]) / safe
+    torque = np.zeros_like(force)
+    torque[:, 1] = moment[:, 1] - (point[:, 2] * force[:, 0] - point[:, 0] * force[:, 2])
+    point[~loaded] = centre
+    torque[~loaded] = 0.0
+    return point, torque

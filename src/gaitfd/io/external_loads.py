@@ -3,6 +3,8 @@
 Only ground-expressed forces and points are accepted (``force_expressed_in_body`` and
 ``point_expressed_in_body`` = ground, OpenSim's default), as in every OpenSim GRF file; forces are
 in N, points in m, torques in N·m (the OpenSim convention; no unit is stated in these files).
+Force columns read from their names alone (no ExternalLoads file) may also come as OpenSim's C3D
+tools write them: a plate's fixed origin with its moments, in mm and N·mm (:func:`_in_si`).
 """
 
 from __future__ import annotations
@@ -10,13 +12,13 @@ from __future__ import annotations
 import os
 import re
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import FootWrench, ForceData
+from gaitfd.io.data import FootWrench, ForceData, cop_on_surface
 from gaitfd.io.sto import read_sto, read_text_file, regular_time
 
 FEET = ("r", "l")
@@ -178,20 +180,68 @@ def columns_by_name(names, path) -> dict[str, ForceColumns]:
     return out
 
 
+#: OpenSim's C3DFileAdapter labels each plate's force, point and moment f1, p1, m1 (f2 …).
+_ADAPTER_FORCE = re.compile(r"^f(\d+)_?$")
+
+
 def plate_columns(names) -> list[ForceColumns]:
     """One ForceColumns per force plate when the names pair each force with its point but say no
     side: OpenSim's ``ground_force_v`` / ``ground_force_p`` / ``ground_torque_`` (``1_…``, ``2_…``
-    for the other plates). [] when there is none."""
+    for the other plates), osimC3D's ``ground_force_1_v`` / ``ground_force_1_p`` /
+    ``ground_moment_1_m``, C3DFileAdapter's ``f1_`` / ``p1_`` / ``m1_``. [] when there is none."""
     def order(f):  # ground_force_v, 1_ground_force_v, 2_ground_force_v …
         digits = re.findall(r"\d+", f)
         return (int(digits[0]) if digits else -1, f)
 
     have, out = set(triples(names)), []
-    for f in sorted((t for t in have if t.endswith("v") and "force" in _words(t)), key=order):
-        point, torque = f[:-1] + "p", f.replace("force_v", "torque_")
+    forces = [t for t in have if (t.endswith("v") and "force" in _words(t)) or _ADAPTER_FORCE.match(t)]
+    for f in sorted(forces, key=order):
+        if _ADAPTER_FORCE.match(f):
+            point, torques = "p" + f[1:], ["m" + f[1:]]
+        else:
+            point, torques = f[:-1] + "p", [f.replace("force_v", "torque_"), f[:-1].replace("force", "moment") + "m"]
         if point in have:
-            out.append(ForceColumns(f, point, torque if torque != f and torque in have else None))
+            out.append(ForceColumns(f, point, next((t for t in torques if t != f and t in have), None)))
     return out
+
+
+def _axes_as_xyz(table):
+    """The table with columns named P_1, P_2, P_3 (an OpenSim Vec3 table flattened with its default
+    suffixes) renamed Px, Py, Pz."""
+    have = set(table.names)
+    rename = {n: n[:-2] + "xyz"[int(n[-1]) - 1] for n in table.names
+              if re.search(r"_[123]$", n) and {n[:-1] + a for a in "123"} <= have}
+    if not rename:
+        return table
+    return replace(table, names=tuple(rename.get(n, n) for n in table.names))
+
+
+MM_ABOVE_M = 30.0   # a centre of pressure farther than this from the origin (m) is in mm
+FIXED_POINT_M = 1e-9
+
+
+def _in_si(w: FootWrench, what: str, path: Path, notes: list) -> FootWrench:
+    """A wrench read from the names alone, as OpenSim's GRF files give it: at the centre of pressure
+    (a point that stays put while loaded, as C3DFileAdapter's plate origin, is turned into one by
+    the moments), in m and N·m (mm and N·mm, as C3DFileAdapter keeps them, are converted)."""
+    force, point, torque = w.force, w.point, w.torque
+    loaded = np.abs(force[:, 1]) >= 20.0
+    if not loaded.any():
+        return w
+    if np.ptp(point[loaded], axis=0).max() <= FIXED_POINT_M * max(1.0, float(np.abs(point[loaded]).max())):
+        if not np.any(torque[loaded]):
+            raise UserError(path, f"{what}: the point of application does not move while loaded and there is no moment",
+                            "give the centre of pressure, or the moments about that point")
+        origin = point[loaded][0]
+        point, torque = cop_on_surface(force, torque + np.cross(point, force), origin, UNLOADED_N)
+        notes.append(f"{path}: {what}: the point of application is fixed (a plate's origin): the centre of "
+                     f"pressure is computed from the moments, on the horizontal plane through that point")
+    far = float(np.abs(point[loaded][:, [0, 2]]).max())
+    if far > MM_ABOVE_M:
+        point, torque = point * 1e-3, torque * 1e-3
+        notes.append(f"{path}: {what}: points read as mm and moments as N·mm (in m, the centre of pressure "
+                     f"would lie {far:.0f} m from the origin)")
+    return FootWrench(force=force, point=point, torque=torque)
 
 
 PLATE_MARGIN_M = 0.1  # a plate read from a .mot is the box its loaded CoP covers, this much wider
@@ -236,8 +286,9 @@ def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | 
     """
     path = Path(mot_path)
     table = read_sto(path)
-    plates = []
+    plates, notes, from_names = [], [], columns is None
     if columns is None:
+        table = _axes_as_xyz(table)
         plates = [] if any(map(_side, triples(table.names))) else plate_columns(table.names)
         columns = {} if plates else columns_by_name(table.names, path)
     for key, cols in [*columns.items(), *((f"plate {k}", c) for k, c in enumerate(plates))]:
@@ -255,10 +306,13 @@ def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | 
                               f"after t = {table.time[k]:g} s")
     time, rate = regular_time(table.time)
     if plates:
-        wrenches = tuple(_wrench(table, c, path) for c in plates)
-        note = (f"{path}: the force columns' names say no side: {len(plates)} force plate(s) "
-                f"({', '.join(c.force_identifier for c in plates)}) go to the feet standing on them")
+        wrenches = tuple(_in_si(_wrench(table, c, path), f"plate {c.force_identifier}", path, notes) for c in plates)
+        notes.insert(0, f"{path}: the force columns' names say no side: {len(plates)} force plate(s) "
+                        f"({', '.join(c.force_identifier for c in plates)}) go to the feet standing on them")
         return ForceData(time=time, feet={}, rate_hz=rate, source=path, plates=wrenches,
-                         plate_corners=tuple(_outline(w) for w in wrenches), notes=(note,))
+                         plate_corners=tuple(_outline(w) for w in wrenches), notes=tuple(notes))
     feet = {foot: _wrench(table, cols, path) for foot, cols in columns.items()}
-    return ForceData(time=time, feet=feet, rate_hz=rate, source=path)
+    if from_names:
+        feet = {foot: _in_si(w, f"the {'right' if foot == 'r' else 'left'} foot's force", path, notes)
+                for foot, w in feet.items()}
+    return ForceData(time=time, feet=feet, rate_hz=rate, source=path, notes=tuple(notes))
