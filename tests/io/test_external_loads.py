@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -198,3 +200,45 @@ def test_a_fixed_point_without_moments_is_refused(tmp_path):
                     + "\n".join("\t".join(f"{v:g}" for v in row) for row in data) + "\n")
     with pytest.raises(UserError, match="does not move while loaded and there is no moment"):
         load_forces(path, None)
+
+
+OPENSIM_C3D = Path(__file__).resolve().parents[1] / "data" / "opensim_c3d"
+
+
+def _y_up(src, dst):
+    """An OpenSim table of the z-up lab's vectors (columns ``*_1``, ``*_2``, ``*_3``) turned y up, as
+    osimC3D's rotateData('x', -90) turns it: (x, y, z) -> (x, z, -y)."""
+    lines = src.read_text().splitlines()
+    k = next(i for i, line in enumerate(lines) if line.strip() == "endheader")
+    names = lines[k + 1].split()
+    data = np.loadtxt(lines[k + 2:])
+    out = data.copy()
+    for c, n in enumerate(names):
+        if n.endswith("_2"):
+            out[:, c] = data[:, names.index(n[:-1] + "3")]
+        elif n.endswith("_3"):
+            out[:, c] = -data[:, names.index(n[:-1] + "2")]
+    with dst.open("w") as f:
+        f.write("\n".join(lines[:k + 1]) + "\n" + "\t".join(names) + "\n")
+        np.savetxt(f, out, delimiter="\t", fmt="%.8f")
+    return dst
+
+
+def test_opensims_own_c3d_adapter_output(tmp_path):
+    """OpenSim's C3DFileAdapter output for walking2.c3d, plates at their origins and at the centre of
+    pressure: read from the names alone, both give the same wrenches on the feet; the origin's one
+    is turned into the CoP form (both plates read 14 and 20 N unloaded, subtracted). Unrotated
+    (z up), the file is refused."""
+    with pytest.raises(UserError, match="largest along z .* not y up"):
+        load_forces(OPENSIM_C3D / "std_walking2_grfs.sto", None)
+    origin = load_forces(_y_up(OPENSIM_C3D / "std_walking2_grfs.sto", tmp_path / "origin.sto"), None)
+    cop = load_forces(_y_up(OPENSIM_C3D / "std_cop_walking2_grfs.sto", tmp_path / "cop.sto"), None)
+    assert len(origin.plates) == len(cop.plates) == 2
+    assert sum("not zeroed" in n for n in origin.notes) == 2 and sum("fixed" in n for n in origin.notes) == 2
+    for a, b in zip(origin.plates, cop.plates):
+        loaded = b.force[:, 1] > 20.0
+        assert 5 <= loaded.sum() <= 20 and b.force[:, 1].max() > 500     # stances of a walk, on the foot
+        np.testing.assert_allclose(a.force, b.force, atol=1e-6)
+        np.testing.assert_allclose(a.point[loaded], b.point[loaded], atol=1e-6)
+        np.testing.assert_allclose(a.torque[loaded], b.torque[loaded], atol=1e-6)
+        assert 0.0 < np.abs(b.point[loaded][:, [0, 2]]).max() < 2.0      # m, not mm

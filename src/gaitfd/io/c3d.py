@@ -32,8 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import (FootWrench, ForceData, MarkerData, cop_on_surface, drop_duplicate_markers,
-                            marker_labels)
+from gaitfd.io.data import (BASELINE_BAND_N, FootWrench, ForceData, MarkerData, cop_on_surface,
+                            drop_duplicate_markers, marker_labels, unloaded_baseline)
 from gaitfd.io.trc import MAX_GAP_FRAMES, fill_marker_gaps, length_scale
 
 #: C3D lab vector -> gaitfd/OpenSim vector, per vertical axis: new = R @ old.
@@ -44,9 +44,6 @@ AXIS_MAPS = {
 
 #: POINT groups that hold model outputs, not markers (Vicon Plug-in Gait etc.).
 _NON_MARKER_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")
-
-#: N: samples this close to a plate's unloaded level are unloaded (baseline estimate).
-BASELINE_BAND_N = 5.0
 
 _FORCE_UNITS = {"n": 1.0, "newton": 1.0, "newtons": 1.0, "kn": 1e3}
 
@@ -236,22 +233,6 @@ def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: 
     if not (np.isfinite(force).all() and np.isfinite(point).all() and np.isfinite(torque).all()):
         raise UserError(path, f"force platform {k}: non-finite values while loaded")
     return force, point, torque, centre, corners @ rot.T
-
-
-def unloaded_baseline(fy: np.ndarray) -> float | None:
-    """The vertical force (N) a plate reads while unloaded, when it is not zeroed: the level of its
-    largest quiet cluster (1 N bins, at least 10 % of the samples within ``BASELINE_BAND_N``) when
-    that is 3–150 N from zero; None for a zeroed plate or one never unloaded."""
-    fy = fy[np.isfinite(fy)]
-    if fy.size < 10 or np.ptp(fy) < 1.0:
-        return None
-    counts, edges = np.histogram(fy, bins=min(5000, max(1, int(np.ptp(fy)))))
-    level = 0.5 * (edges[np.argmax(counts)] + edges[np.argmax(counts) + 1])
-    quiet = np.abs(fy - level) < BASELINE_BAND_N
-    if quiet.mean() < 0.1:
-        return None
-    level = float(np.median(fy[quiet]))
-    return level if 3.0 <= abs(level) <= 150.0 else None
 
 
 def combine_wrenches(parts, unloaded_n: float) -> FootWrench:

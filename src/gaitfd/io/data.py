@@ -132,3 +132,22 @@ def cop_on_surface(force: np.ndarray, moment: np.ndarray, centre: np.ndarray, un
     point[~loaded] = centre
     torque[~loaded] = 0.0
     return point, torque
+
+
+BASELINE_BAND_N = 5.0  # N: a plate's unloaded samples lie this close to its unloaded level
+
+
+def unloaded_baseline(fy: np.ndarray) -> float | None:
+    """The vertical force (N) a plate reads while unloaded, when it is not zeroed: the level of its
+    largest quiet cluster (1 N bins, at least 10 % of the samples within ``BASELINE_BAND_N``) when
+    that is 3–150 N from zero; None for a zeroed plate or one never unloaded."""
+    fy = fy[np.isfinite(fy)]
+    if fy.size < 10 or np.ptp(fy) < 1.0:
+        return None
+    counts, edges = np.histogram(fy, bins=min(5000, max(1, int(np.ptp(fy)))))
+    level = 0.5 * (edges[np.argmax(counts)] + edges[np.argmax(counts) + 1])
+    quiet = np.abs(fy - level) < BASELINE_BAND_N
+    if quiet.mean() < 0.1:
+        return None
+    level = float(np.median(fy[quiet]))
+    return level if 3.0 <= abs(level) <= 150.0 else None

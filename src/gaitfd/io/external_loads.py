@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import FootWrench, ForceData, cop_on_surface
+from gaitfd.io.data import BASELINE_BAND_N, FootWrench, ForceData, cop_on_surface, unloaded_baseline
 from gaitfd.io.sto import read_sto, read_text_file, regular_time
 
 FEET = ("r", "l")
@@ -207,9 +207,9 @@ def plate_columns(names) -> list[ForceColumns]:
 
 def _axes_as_xyz(table):
     """The table with columns named P_1, P_2, P_3 (an OpenSim Vec3 table flattened with its default
-    suffixes) renamed Px, Py, Pz."""
+    suffixes) renamed P_x, P_y, P_z."""
     have = set(table.names)
-    rename = {n: n[:-2] + "xyz"[int(n[-1]) - 1] for n in table.names
+    rename = {n: n[:-1] + "xyz"[int(n[-1]) - 1] for n in table.names
               if re.search(r"_[123]$", n) and {n[:-1] + a for a in "123"} <= have}
     if not rename:
         return table
@@ -221,21 +221,40 @@ FIXED_POINT_M = 1e-9
 
 
 def _in_si(w: FootWrench, what: str, path: Path, notes: list) -> FootWrench:
-    """A wrench read from the names alone, as OpenSim's GRF files give it: at the centre of pressure
-    (a point that stays put while loaded, as C3DFileAdapter's plate origin, is turned into one by
-    the moments), in m and N·m (mm and N·mm, as C3DFileAdapter keeps them, are converted)."""
+    """A wrench read from the names alone, as OpenSim's GRF files give it: on the foot, at the centre
+    of pressure, in m and N·m. OpenSim's C3D tools also write a plate's reaction on the plate
+    (vertical force negative: negated), at its origin (a point that stays put while loaded: the
+    centre of pressure follows from the moments), with the plate not zeroed (its unloaded wrench
+    subtracted, as ``gaitfd.io.c3d`` does), in mm and N·mm (converted)."""
     force, point, torque = w.force, w.point, w.torque
-    loaded = np.abs(force[:, 1]) >= 20.0
-    if not loaded.any():
+    fy = force[:, 1]
+    peak = float(np.max(np.abs(fy)))
+    if peak < 20.0:
         return w
-    if np.ptp(point[loaded], axis=0).max() <= FIXED_POINT_M * max(1.0, float(np.abs(point[loaded]).max())):
-        if not np.any(torque[loaded]):
-            raise UserError(path, f"{what}: the point of application does not move while loaded and there is no moment",
-                            "give the centre of pressure, or the moments about that point")
-        origin = point[loaded][0]
-        point, torque = cop_on_surface(force, torque + np.cross(point, force), origin, UNLOADED_N)
-        notes.append(f"{path}: {what}: the point of application is fixed (a plate's origin): the centre of "
-                     f"pressure is computed from the moments, on the horizontal plane through that point")
+    if fy[np.argmax(np.abs(fy))] < 0:
+        force, torque = -force, -torque
+        notes.append(f"{path}: {what}: the vertical force is negative while loaded: read as the force on "
+                     f"the plate, and turned into the force on the foot")
+    loaded = np.abs(force[:, 1]) >= max(20.0, 0.1 * peak)
+    fixed = np.ptp(point[loaded], axis=0).max() <= FIXED_POINT_M * max(1.0, float(np.abs(point[loaded]).max()))
+    if fixed and not np.any(torque[loaded]):
+        raise UserError(path, f"{what}: the point of application does not move while loaded and there is no moment",
+                        "give the centre of pressure, or the moments about that point")
+    baseline = unloaded_baseline(force[:, 1])
+    if fixed or baseline is not None:
+        moment = torque + np.cross(point, force)   # about the origin
+        centre = point[loaded][0] if fixed else np.median(point[loaded], axis=0)
+        if baseline is not None:
+            quiet = np.abs(force[:, 1] - baseline) < BASELINE_BAND_N
+            force = force - np.median(force[quiet], axis=0)
+            moment = moment - np.median(moment[quiet], axis=0)
+            notes.append(f"{path}: {what} reads {baseline:.0f} N while unloaded (not zeroed): its unloaded "
+                         f"wrench is subtracted")
+        point, torque = cop_on_surface(force, moment, centre, UNLOADED_N)
+        if fixed:
+            notes.append(f"{path}: {what}: the point of application is fixed (a plate's origin): the centre of "
+                         f"pressure is computed from the moments, on the horizontal plane through that point")
+        loaded = np.abs(force[:, 1]) >= max(20.0, 0.1 * peak)
     far = float(np.abs(point[loaded][:, [0, 2]]).max())
     if far > MM_ABOVE_M:
         point, torque = point * 1e-3, torque * 1e-3
@@ -274,6 +293,16 @@ def _outline(w: FootWrench, on_N: float = 20.0) -> np.ndarray:
     return np.array([[hi[0], y, hi[1]], [lo[0], y, hi[1]], [lo[0], y, lo[1]], [hi[0], y, lo[1]]])
 
 
+def _check_vertical(table, force: str, path: Path) -> None:
+    """A ``UserError`` when a force's largest component is not y: the file is not y up."""
+    rms = [float(np.sqrt(np.nanmean(np.square(table.column(force + a))))) for a in "xyz"]
+    if rms[1] < max(rms[0], rms[2]):
+        axis = "xz"[int(rms[2] > rms[0])]
+        raise UserError(path, f"the force columns {force}… are largest along {axis} ({max(rms[0], rms[2]):.0f} N RMS, "
+                              f"{rms[1]:.0f} N along y): the file is not y up",
+                        "write the forces in OpenSim's frame (y up), as the markers (e.g. osimC3D's rotateData)")
+
+
 def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | None) -> ForceData:
     """Read the ground reactions from an OpenSim .mot/.sto file (N, m, N·m, ground), per foot.
     ``columns`` None: from the column names (:func:`columns_by_name`); names that say no side but
@@ -305,6 +334,8 @@ def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | 
         raise UserError(path, f"time is not increasing: row {k + 2} has t = {table.time[k + 1]:g} s "
                               f"after t = {table.time[k]:g} s")
     time, rate = regular_time(table.time)
+    for key, cols in [*columns.items(), *((f"plate {k}", c) for k, c in enumerate(plates))]:
+        _check_vertical(table, cols.force_identifier, path)
     if plates:
         wrenches = tuple(_in_si(_wrench(table, c, path), f"plate {c.force_identifier}", path, notes) for c in plates)
         notes.insert(0, f"{path}: the force columns' names say no side: {len(plates)} force plate(s) "
