@@ -242,3 +242,21 @@ def test_opensims_own_c3d_adapter_output(tmp_path):
         np.testing.assert_allclose(a.point[loaded], b.point[loaded], atol=1e-6)
         np.testing.assert_allclose(a.torque[loaded], b.torque[loaded], atol=1e-6)
         assert 0.0 < np.abs(b.point[loaded][:, [0, 2]]).max() < 2.0      # m, not mm
+
+
+def test_a_plate_never_stepped_on_is_no_axis_problem(tmp_path):
+    """Three plates, the third never loaded (noise larger across than up): read, not refused."""
+    feet = load_forces(MOT, read_external_loads(XML))
+    rng = np.random.default_rng(0)
+    cols = {}
+    for k, w in enumerate((feet.feet["r"], feet.feet["l"], None), start=1):
+        n = feet.time.size
+        f = w.force if w else rng.normal(0, [2.0, 0.5, 2.0], (n, 3))
+        p = w.point if w else np.zeros((n, 3))
+        cols.update({f"ground_force_{k}_v{a}": f[:, j] for j, a in enumerate("xyz")})
+        cols.update({f"ground_force_{k}_p{a}": p[:, j] for j, a in enumerate("xyz")})
+    path = tmp_path / "three.mot"
+    with path.open("w") as fh:
+        fh.write("endheader\n" + "\t".join(["time", *cols]) + "\n")
+        np.savetxt(fh, np.column_stack([feet.time, *cols.values()]), delimiter="\t", fmt="%.10g")
+    assert len(load_forces(path, None).plates) == 3

@@ -294,9 +294,10 @@ def _outline(w: FootWrench, on_N: float = 20.0) -> np.ndarray:
 
 
 def _check_vertical(table, force: str, path: Path) -> None:
-    """A ``UserError`` when a force's largest component is not y: the file is not y up."""
-    rms = [float(np.sqrt(np.nanmean(np.square(table.column(force + a))))) for a in "xyz"]
-    if rms[1] < max(rms[0], rms[2]):
+    """A ``UserError`` when a loaded force's largest component is not y: the file is not y up."""
+    f = np.column_stack([table.column(force + a) for a in "xyz"])
+    rms = np.sqrt(np.nanmean(np.square(f), axis=0))
+    if np.nanmax(np.abs(f)) > 100.0 and rms[1] < max(rms[0], rms[2]):
         axis = "xz"[int(rms[2] > rms[0])]
         raise UserError(path, f"the force columns {force}… are largest along {axis} ({max(rms[0], rms[2]):.0f} N RMS, "
                               f"{rms[1]:.0f} N along y): the file is not y up",
