@@ -335,7 +335,7 @@ def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | 
         raise UserError(path, f"time is not increasing: row {k + 2} has t = {table.time[k + 1]:g} s "
                               f"after t = {table.time[k]:g} s")
     time, rate = regular_time(table.time)
-    for key, cols in [*columns.items(), *((f"plate {k}", c) for k, c in enumerate(plates))]:
+    for cols in [*columns.values(), *plates]:
         _check_vertical(table, cols.force_identifier, path)
     if plates:
         wrenches = tuple(_in_si(_wrench(table, c, path), f"plate {c.force_identifier}", path, notes) for c in plates)
