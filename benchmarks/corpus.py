@@ -69,6 +69,8 @@ def _row(name: str, out: Path, code: int, wall: float) -> dict:
                            .get("horizontal", {}).get("both"),
                            "peak_ratio": c.get("peak_vertical_force_ratio"), "slip_m": c.get("stance_slip_m"),
                            "start_ratio": c.get("start_peak_vertical_force_ratio"),
+                           "landing_ratio": {f: max((e["ratio"] for e in v), default=None) for f, v in
+                                             (c.get("landing_peak_vertical_force_ratio") or {}).items()},
                            "failure": c.get("failure"),
                            "timing_ms": 1000 * c["contact_timing"]["max_abs_error_s"] if "contact_timing" in c else None,
                            "timing_holds": c.get("contact_timing", {}).get("holds")}
@@ -79,15 +81,17 @@ def _table(rows: list[dict]) -> str:
     head = ("| trial | exit | window (s) | plates → feet | ID residual % BW | replayed contact timing (ms) | "
             "captured stance slip r / l (mm) | case | "
             "completed | RMSE (cm) | vertical GRF RMSE r / l (% BW) | horizontal GRF RMSE (% BW) | "
-            "peak force ratio r / l | first 50 ms peak ratio r / l | stance slip r / l (mm) | "
+            "peak force ratio r / l | first 50 ms peak ratio r / l | landings' worst first 50 ms r / l | "
+            "stance slip r / l (mm) | "
             "simulated contact timing (ms) | wall (s) |")
-    lines = [head, "|" + "|".join(["---"] * 17) + "|"]
+    lines = [head, "|" + "|".join(["---"] * 18) + "|"]
     for r in rows:
         cases = r.get("cases") or {"—": {}}
         cs = r.get("captured_slip_m") or {}
         for i, (k, c) in enumerate(cases.items()):
             v = c.get("vgrf_percent_bw") or {}
             pk, sl, st = c.get("peak_ratio") or {}, c.get("slip_m") or {}, c.get("start_ratio") or {}
+            ld = c.get("landing_ratio") or {}
             first = i == 0
             done = {True: "yes", False: "no"}.get(c.get("completed"), "—")
             if c.get("lost"):
@@ -103,6 +107,7 @@ def _table(rows: list[dict]) -> str:
                 _fmt(c.get("hgrf_percent_bw"), 1, 1),
                 f"{_fmt(pk.get('r'), 1)} / {_fmt(pk.get('l'), 1)}" if pk else "—",
                 f"{_fmt(st.get('r'), 1)} / {_fmt(st.get('l'), 1)}" if st else "—",
+                f"{_fmt(ld.get('r'), 1)} / {_fmt(ld.get('l'), 1)}" if ld else "—",
                 f"{_fmt(sl.get('r'), 1000, 0)} / {_fmt(sl.get('l'), 1000, 0)}" if sl else "—",
                 _timing(c.get("timing_ms"), c.get("timing_holds")),
                 f"{r['wall_s']:.0f}" if first else ""]) + " |")

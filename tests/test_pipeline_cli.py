@@ -58,6 +58,12 @@ def test_simulate_meets_the_paper_ordering_with_the_shipped_calibration(simulate
     again = contact_timing(sim.time, fn, plates, s["body_mass_kg"] * 9.81, (sim.time[0] + 0.02, sim.time[-1] - 0.02))
     assert c2["contact_timing"]["max_abs_error_s"] == pytest.approx(again["max_abs_error_s"], abs=1e-9)
     assert c2["contact_timing"]["holds"] == again["holds"]
+    # the landings inside the window: the left heel strike of the right cycle, from the written forces
+    (landing,) = c2["landing_peak_vertical_force_ratio"]["l"]
+    assert c2["landing_peak_vertical_force_ratio"]["r"] == []        # the right foot lands at the start only
+    assert 1.2 < landing["time_s"] < 1.3
+    span = (sim.time >= landing["time_s"] - 1e-9) & (sim.time <= landing["time_s"] + 0.05 + 1e-9)
+    assert landing["ratio"] == pytest.approx(fn[span, 1].max() / plates[span, 1].max(), rel=1e-3)
     assert len(c2["contact_timing"]["l"]["heel_strike_error_s"]) == 1    # the left heel strike mid-window
     assert c2["contact_timing"]["r"]["heel_strike_error_s"] == []        # the window's own strikes: not scored
     assert c2["contact_timing"]["max_abs_error_s"] < 0.05                 # measured 37 ms (the GA's soles)

@@ -70,6 +70,21 @@ def test_start_peak_ratio_over_the_first_50_ms():
     assert start_peak_ratio(t, sim, t_ref, 0 * landing) is None        # an unloaded foot has no ratio
 
 
+def test_landing_peak_ratios_per_heel_strike_inside_the_simulation():
+    from gaitfd.analysis.metrics import landing_peak_ratios
+
+    t = np.arange(0.6, 1.5, 1e-3)
+    bw = 700.0
+    meas = 8000.0 * np.clip(t - 0.6, 0, 0.1) - 8000.0 * np.clip(t - 0.8, 0, 0.1)   # landing at the start, off at 0.9 s
+    meas += 8000.0 * (np.clip(t - 1.0, 0, 0.1) - np.clip(t - 1.2, 0, 0.1) + np.clip(t - 1.47, 0, 0.1))  # strikes: 1.0, 1.47 s
+    sim = meas.copy()
+    sim[(t > 1.0) & (t < 1.2)] *= 2.0                                  # the landing at 1.0 s twice as fast
+    (only,) = landing_peak_ratios(t, sim, meas, bw)   # not the start's landing, nor one 30 ms from the end
+    assert only["time_s"] == pytest.approx(1.0 + 700.0 * 0.02 / 8000.0, abs=1e-3)   # through 2 % BW
+    assert only["ratio"] == pytest.approx(2.0, rel=1e-3)
+    assert landing_peak_ratios(t, meas, meas, bw)[0]["ratio"] == pytest.approx(1.0)
+
+
 def test_captured_stance_slip_is_the_replayed_feet_sliding(subject_inverse):
     """The captured motion's own stance slip on the shipped soles, against finite differences of
     the foot's material point under the contact model's centre of pressure."""
@@ -113,6 +128,9 @@ def test_grf_problems_name_each_foot_and_kind():
             "start_peak_vertical_force_ratio": {"r": None, "l": 3.66}}
     assert grf_problems(case) == ["right vertical force 32 % BW RMS off", "right peak 1.9 × the measured one",
                                   "left first-50-ms peak 3.7 × the measured one"]
+    landing = dict(case, landing_peak_vertical_force_ratio={"r": [], "l": [{"time_s": 1.246, "ratio": 2.01},
+                                                                         {"time_s": 2.4, "ratio": 1.6}]})
+    assert grf_problems(landing)[-1] == "left landing at 1.25 s: its first-50-ms peak 2.0 × the measured one"
     assert grf_problems({"vertical_force_rmse_percent_bw": {"r": 9.1, "l": 11.1},
                          "peak_vertical_force_ratio": {"r": 1.07, "l": 0.98},
                          "start_peak_vertical_force_ratio": {"r": 1.45, "l": 0.77}}) == []

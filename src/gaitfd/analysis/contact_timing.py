@@ -53,6 +53,12 @@ def _debounce(t: np.ndarray, on: np.ndarray, min_s: float = TOLERANCE_S) -> np.n
     return on
 
 
+def plate_strikes(t: np.ndarray, measured_fn: np.ndarray, bw: float, threshold_bw: float = THRESHOLD_BW) -> np.ndarray:
+    """Times (s) of the heel strikes in one foot's measured normal force (n,) on t (n,) s: its rises
+    through the contact threshold, debounced as :func:`contact_timing` does."""
+    return _edges(t, _debounce(t, measured_fn > threshold_bw * bw))[0]
+
+
 def _match(measured: np.ndarray, model: np.ndarray, window) -> tuple[list, int]:
     """Errors (s) model − measured for each measured event inside ``window`` (None: no model event
     within MATCH_S), and the number of model events inside it left unmatched."""

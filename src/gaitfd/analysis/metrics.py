@@ -8,7 +8,7 @@ from ..contact.foot import Feet
 from ..dynamics.grf import base_contribution
 from ..dynamics.matrix_r import bias_forces, mass_matrix
 from ..model.kinematics import model_points_trajectory, points_world
-from .contact_timing import contact_timing, replay_inputs, simulated_span
+from .contact_timing import contact_timing, plate_strikes, replay_inputs, simulated_span
 
 
 def _rms(a, axis=None):
@@ -123,6 +123,21 @@ def start_peak_ratio(t, fy, t_ref, fy_ref, span_s: float = 0.05, min_N: float = 
     return float(fy[(t >= a) & (t <= b)].max()) / peak if peak >= min_N else None
 
 
+def landing_peak_ratios(t, fy, fy_meas, bw: float, span_s: float = 0.05) -> list[dict]:
+    """Each heel strike of the plates inside a simulation (in its scored span,
+    :func:`~gaitfd.analysis.contact_timing.simulated_span`, with ``span_s`` of it left): {"time_s",
+    "ratio"}, the simulated over the measured peak vertical force in the ``span_s`` after it (fy,
+    fy_meas (n,) N on the simulation's t (n,) s; bw N). The window's own first landing is
+    :func:`start_peak_ratio`'s."""
+    out = []
+    start = simulated_span(t)[0]
+    for ts in plate_strikes(t, fy_meas, bw):
+        if ts >= start and ts + span_s <= t[-1] + 1e-9:
+            k = (t >= ts - 1e-9) & (t <= ts + span_s + 1e-9)
+            out.append({"time_s": float(ts), "ratio": float(fy[k].max() / fy_meas[k].max())})
+    return out
+
+
 def base_residuals(model, z, zd, zdd, wrench) -> np.ndarray:
     """(n, 3) base rows of M z̈ − Q − Q_contact on a simulated trajectory (N, N, N·m), Q_contact from
     the feet's recorded wrenches (n, 2, 4) [fx, fy, px, mz] (the joint torques have no base rows):
@@ -192,6 +207,8 @@ def case_metrics(model, feet: Feet, ref, result, measured: dict, consistent: dic
                                       for k, f in enumerate(("r", "l"))},
         "start_peak_vertical_force_ratio": {f: start_peak_ratio(tr.t, result.wrench[:, k, 1], t_id, measured[f][:, 1],
                                                                  min_N=0.02 * bw) for k, f in enumerate(("r", "l"))},
+        "landing_peak_vertical_force_ratio": {f: landing_peak_ratios(tr.t, result.wrench[:, k, 1], fn_meas[:, k], bw)
+                                              for k, f in enumerate(("r", "l"))},
         "stance_slip_m": {f: (max(slips[f]) if slips[f] else 0.0) for f in ("r", "l")},
         "stance_slip_per_stance_m": slips,
         "joint_torque_rmse_Nm": {names[3 + j]: _rms(result.u[:, j] - tau_ref[:, j]) for j in range(model.ndof - 3)},
@@ -211,7 +228,8 @@ PEAK_WARN_RATIO = 1.5    # … and so is a simulated peak vertical force beyond 
 def grf_problems(case: dict) -> list[str]:
     """Why a case's simulated ground reactions (its :func:`case_metrics`) do not match the plates,
     one phrase per foot and kind (empty when they do): a vertical RMSE beyond GRF_WARN_PCT_BW,
-    a peak beyond PEAK_WARN_RATIO × the measured one (in the window, and in its first 50 ms)."""
+    a peak beyond PEAK_WARN_RATIO × the measured one (in the window, in its first 50 ms, and in the
+    first 50 ms of a landing inside it: the worst one)."""
     out = []
     for f, side in zip(("r", "l"), ("right", "left")):
         v = (case.get("vertical_force_rmse_percent_bw") or {}).get(f)
@@ -221,4 +239,9 @@ def grf_problems(case: dict) -> list[str]:
             r = (case.get(key) or {}).get(f)
             if r is not None and r > PEAK_WARN_RATIO:
                 out.append(f"{side} {where} {r:.1f} × the measured one")
+        worst = max((case.get("landing_peak_vertical_force_ratio") or {}).get(f) or [], key=lambda e: e["ratio"],
+                    default=None)
+        if worst is not None and worst["ratio"] > PEAK_WARN_RATIO:
+            out.append(f"{side} landing at {worst['time_s']:.2f} s: its first-50-ms peak {worst['ratio']:.1f} × "
+                       f"the measured one")
     return out

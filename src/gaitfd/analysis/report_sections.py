@@ -79,6 +79,8 @@ def _grf_section(figs: dict, cases: Mapping, pair, captured_slip=None) -> str:
     for field, word in (("peak_vertical_force_ratio", "Peak vertical force ÷ measured"),
                         ("start_peak_vertical_force_ratio", "First 50 ms: peak ÷ measured")):
         peaks += [[f"{word}, {label(f).lower()}"] + [qty(get(cases[k], field, f), "×") for k in keys] for f in _FEET]
+    peaks += [[f"Landings inside the window: worst first-50-ms peak ÷ measured, {label(f).lower()}"]
+              + [_worst_landing(get(cases[k], "landing_peak_vertical_force_ratio", f)) for k in keys] for f in _FEET]
     peaks += [[f"Stance slip (largest), {label(f).lower()}"]
               + [qty(get(cases[k], "stance_slip_m", f), "mm", 2, 1000) for k in keys] for f in _FEET]
     peaks.append(["Contact timing, worst heel strike or toe-off"]
@@ -100,6 +102,12 @@ def _grf_section(figs: dict, cases: Mapping, pair, captured_slip=None) -> str:
                              "every heel strike and toe-off within ±20 ms and no contact the plates do not "
                              "have for a yes."))
     return "<h2>Ground reactions</h2>" + pair(figs, "grf", "".join(tables))
+
+
+def _worst_landing(landings) -> str:
+    """"1.9 × at 1.25 s" for the worst of a foot's landings ([{"time_s", "ratio"}]), "—" for none."""
+    worst = max(landings or [], key=lambda e: e["ratio"], default=None)
+    return "—" if worst is None else f"{qty(worst['ratio'], '×')} at {worst['time_s']:.2f} s"
 
 
 def inverse_sections(figs: dict, summary: Mapping, pair) -> str:
