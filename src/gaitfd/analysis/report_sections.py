@@ -95,7 +95,7 @@ def _grf_section(figs: dict, cases: Mapping, pair, captured_slip=None) -> str:
     if isinstance(captured_slip, Mapping):
         slip += (" (the captured motion itself on these soles: "
                  + ", ".join(f"{label(f).lower()} {qty(captured_slip.get(f), 'mm', 2, 1000)}" for f in _FEET) + ")")
-    tables.append(table(head, peaks, caption="Peaks, the start's peak, stance slip, contact timing",
+    tables.append(table(head, peaks, caption="Peaks, the start's and the landings' peaks, stance slip, contact timing",
                         note="Centre of pressure: RMS distance where both the simulated and the reference "
                              "vertical force exceed 10 % of body weight. " + slip + ". Contact timing: the "
                              "simulated feet against the plates (normal force above 2 % of body weight), "
