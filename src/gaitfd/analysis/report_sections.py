@@ -79,7 +79,7 @@ def _grf_section(figs: dict, cases: Mapping, pair, captured_slip=None) -> str:
     for field, word in (("peak_vertical_force_ratio", "Peak vertical force ÷ measured"),
                         ("start_peak_vertical_force_ratio", "First 50 ms: peak ÷ measured")):
         peaks += [[f"{word}, {label(f).lower()}"] + [qty(get(cases[k], field, f), "×") for k in keys] for f in _FEET]
-    peaks += [[f"Landings inside the window: worst first-50-ms peak ÷ measured, {label(f).lower()}"]
+    peaks += [[f"Later landings: worst first 50 ms ÷ measured, {label(f).lower()}"]
               + [_worst_landing(get(cases[k], "landing_peak_vertical_force_ratio", f)) for k in keys] for f in _FEET]
     peaks += [[f"Stance slip (largest), {label(f).lower()}"]
               + [qty(get(cases[k], "stance_slip_m", f), "mm", 2, 1000) for k in keys] for f in _FEET]
