@@ -138,6 +138,11 @@ def landing_peak_ratios(t, fy, fy_meas, bw: float, span_s: float = 0.05) -> list
     return out
 
 
+def worst_landing(landings) -> dict | None:
+    """The entry of :func:`landing_peak_ratios` with the largest ratio (None for no landing)."""
+    return max(landings or [], key=lambda e: e["ratio"], default=None)
+
+
 def base_residuals(model, z, zd, zdd, wrench) -> np.ndarray:
     """(n, 3) base rows of M z̈ − Q − Q_contact on a simulated trajectory (N, N, N·m), Q_contact from
     the feet's recorded wrenches (n, 2, 4) [fx, fy, px, mz] (the joint torques have no base rows):
@@ -239,8 +244,7 @@ def grf_problems(case: dict) -> list[str]:
             r = (case.get(key) or {}).get(f)
             if r is not None and r > PEAK_WARN_RATIO:
                 out.append(f"{side} {where} {r:.1f} × the measured one")
-        worst = max((case.get("landing_peak_vertical_force_ratio") or {}).get(f) or [], key=lambda e: e["ratio"],
-                    default=None)
+        worst = worst_landing((case.get("landing_peak_vertical_force_ratio") or {}).get(f))
         if worst is not None and worst["ratio"] > PEAK_WARN_RATIO:
             out.append(f"{side} landing at {worst['time_s']:.2f} s: its first-50-ms peak {worst['ratio']:.1f} × "
                        f"the measured one")

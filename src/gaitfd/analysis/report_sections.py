@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+from .metrics import worst_landing
 from .report_format import case_sort_key, coordinate_qty, e, get, label, number, qty, table
 
 _BASE = ("x", "y", "trunk")
@@ -106,7 +107,7 @@ def _grf_section(figs: dict, cases: Mapping, pair, captured_slip=None) -> str:
 
 def _worst_landing(landings) -> str:
     """"1.9 × at 1.25 s" for the worst of a foot's landings ([{"time_s", "ratio"}]), "—" for none."""
-    worst = max(landings or [], key=lambda e: e["ratio"], default=None)
+    worst = worst_landing(landings)
     return "—" if worst is None else f"{qty(worst['ratio'], '×')} at {worst['time_s']:.2f} s"
 
 

@@ -32,8 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import (BASELINE_BAND_N, FootWrench, ForceData, MarkerData, cop_on_surface,
-                            drop_duplicate_markers, marker_labels, unloaded_baseline)
+from gaitfd.io.data import (FootWrench, ForceData, MarkerData, cop_on_surface, drop_duplicate_markers,
+                            marker_labels, unloaded_baseline, without_unloaded_wrench)
 from gaitfd.io.trc import MAX_GAP_FRAMES, fill_marker_gaps, length_scale
 
 #: C3D lab vector -> gaitfd/OpenSim vector, per vertical axis: new = R @ old.
@@ -218,10 +218,8 @@ def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: 
     centre = rot @ corners.mean(axis=0)
     baseline = unloaded_baseline(force[:, 1])
     if baseline is not None and "moment" in pf:  # not zeroed: remove the unloaded wrench, then the CoP anew
-        quiet = np.abs(force[:, 1] - baseline) < BASELINE_BAND_N
         moment = (np.asarray(pf["moment"], dtype=float).T * fscale * pscale) @ rot.T + np.cross(centre, force)
-        force = force - np.median(force[quiet], axis=0)
-        moment = moment - np.median(moment[quiet], axis=0)
+        force, moment = without_unloaded_wrench(force, moment, baseline)
         point, torque = cop_on_surface(force, moment, centre, unloaded_n)
         notes.append(f"{path.name}: force platform {k} reads {baseline:.0f} N while unloaded (not zeroed): "
                      f"its unloaded wrench is subtracted")

@@ -151,3 +151,11 @@ def unloaded_baseline(fy: np.ndarray) -> float | None:
         return None
     level = float(np.median(fy[quiet]))
     return level if 3.0 <= abs(level) <= 150.0 else None
+
+
+def without_unloaded_wrench(force: np.ndarray, moment: np.ndarray, baseline: float) -> tuple:
+    """(force, moment) (n, 3) of a plate not zeroed, less their medians over the samples whose
+    vertical force lies within ``BASELINE_BAND_N`` of its unloaded level ``baseline`` (N,
+    :func:`unloaded_baseline`)."""
+    quiet = np.abs(force[:, 1] - baseline) < BASELINE_BAND_N
+    return force - np.median(force[quiet], axis=0), moment - np.median(moment[quiet], axis=0)

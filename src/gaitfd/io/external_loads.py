@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import BASELINE_BAND_N, FootWrench, ForceData, cop_on_surface, unloaded_baseline
+from gaitfd.io.data import FootWrench, ForceData, cop_on_surface, unloaded_baseline, without_unloaded_wrench
 from gaitfd.io.sto import read_sto, read_text_file, regular_time
 
 FEET = ("r", "l")
@@ -245,9 +245,7 @@ def _in_si(w: FootWrench, what: str, path: Path, notes: list) -> FootWrench:
         moment = torque + np.cross(point, force)   # about the origin
         centre = point[loaded][0] if fixed else np.median(point[loaded], axis=0)
         if baseline is not None:
-            quiet = np.abs(force[:, 1] - baseline) < BASELINE_BAND_N
-            force = force - np.median(force[quiet], axis=0)
-            moment = moment - np.median(moment[quiet], axis=0)
+            force, moment = without_unloaded_wrench(force, moment, baseline)
             notes.append(f"{path}: {what} reads {baseline:.0f} N while unloaded (not zeroed): its unloaded "
                          f"wrench is subtracted")
         point, torque = cop_on_surface(force, moment, centre, UNLOADED_N)
@@ -271,6 +269,7 @@ def _wrench(table, cols: ForceColumns, path: Path) -> FootWrench:
         return np.column_stack([table.column(prefix + a) for a in "xyz"])
 
     force, point = block(cols.force_identifier), block(cols.point_identifier)
+    _check_vertical(force, cols.force_identifier, path)
     torque = block(cols.torque_identifier) if cols.torque_identifier else np.zeros_like(force)
     unloaded = np.abs(force[:, 1]) < UNLOADED_N
     for arr in (point, torque):
@@ -293,9 +292,9 @@ def _outline(w: FootWrench, on_N: float = 20.0) -> np.ndarray:
     return np.array([[hi[0], y, hi[1]], [lo[0], y, hi[1]], [lo[0], y, lo[1]], [hi[0], y, lo[1]]])
 
 
-def _check_vertical(table, force: str, path: Path) -> None:
-    """A ``UserError`` when a loaded force's largest component is not y: the file is not y up."""
-    f = np.column_stack([table.column(force + a) for a in "xyz"])
+def _check_vertical(f: np.ndarray, force: str, path: Path) -> None:
+    """A ``UserError`` when a loaded force (n, 3), columns ``force`` x/y/z, is largest along x or z:
+    the file is not y up."""
     rms = np.sqrt(np.nanmean(np.square(f), axis=0))
     if np.nanmax(np.abs(f)) > 100.0 and rms[1] < max(rms[0], rms[2]):
         axis = "xz"[int(rms[2] > rms[0])]
@@ -335,8 +334,6 @@ def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | 
         raise UserError(path, f"time is not increasing: row {k + 2} has t = {table.time[k + 1]:g} s "
                               f"after t = {table.time[k]:g} s")
     time, rate = regular_time(table.time)
-    for cols in [*columns.values(), *plates]:
-        _check_vertical(table, cols.force_identifier, path)
     if plates:
         wrenches = tuple(_in_si(_wrench(table, c, path), f"plate {c.force_identifier}", path, notes) for c in plates)
         notes.insert(0, f"{path}: the force columns' names say no side: {len(plates)} force plate(s) "
