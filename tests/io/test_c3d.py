@@ -58,6 +58,19 @@ def raw_channels(k):
     return np.vstack([f_p.T, m_raw.T])
 
 
+KISTLER_AB = (210.0, 120.0)  # mm, a and b: the piezo sensors' x and y offsets from the plate centre
+
+
+def kistler_channels(k):
+    """(8, N_AN) fx12 fx34 fy14 fy23 fz1 fz2 fz3 fz4 of plate k recorded by a Kistler (type-3)
+    plate with ORIGIN (a, b, ORIGIN z): the same wrench as ``raw_channels``."""
+    a, b = KISTLER_AB
+    fx, fy, fz, mx, my, mz = raw_channels(k)
+    mix = np.array([[1, 1, 1, 1], [b, b, -b, -b], [-a, a, a, -a], [1, -1, 1, -1]], float)
+    fz4 = np.linalg.solve(mix, np.vstack([fz, mx, my, 0 * fz]))   # Mx = b(fz1+fz2-fz3-fz4), …
+    return np.vstack([(fx - mz / b) / 2, (fx + mz / b) / 2, fy / 2, fy / 2, fz4])
+
+
 def int_param(c3d, group, name, value):
     c3d.add_parameter(group, name, np.asarray(value, dtype=float))
     prm = c3d["parameters"][group][name]
@@ -73,10 +86,12 @@ def marker_truth():
     return np.stack([rhee, lhee], axis=1)
 
 
-def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), offsets=None, processing=None):
+def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), offsets=None, processing=None,
+              kistler=False):
     """The synthetic C3D, its lab turned by ``turn`` (points and plate corners); ``offsets`` (18,)
     added to the analog channels (plates not zeroed); ``processing`` {name: value} PROCESSING
-    parameters (as Vicon writes Bodymass, Height)."""
+    parameters (as Vicon writes Bodymass, Height); ``kistler``: plate 1 recorded as a Kistler
+    plate (type 3, eight channels) instead of type 2."""
     c = ezc3d.c3d()
     c["parameters"]["POINT"]["RATE"]["value"] = np.array([RATE])
     c["parameters"]["POINT"]["LABELS"]["value"] = list(labels)
@@ -90,19 +105,30 @@ def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), off
     c.add_parameter("POINT", "UNITS", ["mm"])
     c.add_parameter("POINT", "ANGLES", [labels[2]])
     c["parameters"]["ANALOG"]["RATE"]["value"] = np.array([RATE * RATIO])
-    c["parameters"]["ANALOG"]["LABELS"]["value"] = [f"{q}{k + 1}" for k in range(3)
-                                                    for q in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")]
-    analogs = np.vstack([raw_channels(k) for k in range(3)])
+    names = [("Fx", "Fy", "Fz", "Mx", "My", "Mz")] * 3
+    channels = [raw_channels(k) for k in range(3)]
     if offsets is not None:
-        analogs = analogs + np.asarray(offsets, float)[:, None]
-    c["data"]["analogs"] = analogs[None]
+        channels = [ch + np.asarray(offsets, float)[6 * k:6 * k + 6, None] for k, ch in enumerate(channels)]
+    if kistler:
+        names[1] = ("Fx12", "Fx34", "Fy14", "Fy23", "Fz1", "Fz2", "Fz3", "Fz4")
+        channels[1] = kistler_channels(1)
+    c["parameters"]["ANALOG"]["LABELS"]["value"] = [f"{q}.{k + 1}" if kistler else f"{q}{k + 1}"
+                                                    for k in range(3) for q in names[k]]
+    c["data"]["analogs"] = np.vstack(channels)[None]
     int_param(c, "FORCE_PLATFORM", "USED", [3])
-    int_param(c, "FORCE_PLATFORM", "TYPE", [2, 2, 2])
+    int_param(c, "FORCE_PLATFORM", "TYPE", [2, 3 if kistler else 2, 2])
     int_param(c, "FORCE_PLATFORM", "ZERO", [1, 0])
     corners = np.stack([turn @ plate_corners(x0, rot is R_DOWN).T for x0, rot, _, _ in PLATES], axis=2)
     c.add_parameter("FORCE_PLATFORM", "CORNERS", corners)  # (3, 4, n_plates)
-    c.add_parameter("FORCE_PLATFORM", "ORIGIN", np.tile(ORIGIN[:, None], (1, 3)))
-    int_param(c, "FORCE_PLATFORM", "CHANNEL", np.arange(1, 19).reshape(3, 6).T)
+    origin = np.tile(ORIGIN[:, None], (1, 3))
+    first = np.cumsum([0] + [len(n) for n in names])
+    channel = np.zeros((max(len(n) for n in names), 3), int)   # 1-based analog channels per plate
+    for k in range(3):
+        channel[:len(names[k]), k] = np.arange(first[k], first[k + 1]) + 1
+    if kistler:
+        origin[:2, 1] = KISTLER_AB
+    c.add_parameter("FORCE_PLATFORM", "ORIGIN", origin)
+    int_param(c, "FORCE_PLATFORM", "CHANNEL", channel)
     c.add_parameter("FORCE_PLATFORM", "CAL_MATRIX", np.zeros((6, 6, 3)))
     for name, value in (processing or {}).items():
         c.add_parameter("PROCESSING", name, np.array([float(value)]))
@@ -245,6 +271,33 @@ def test_plates_not_zeroed_lose_their_unloaded_wrench(c3d_file, tmp_path):
     np.testing.assert_allclose(left.point[loaded], ref.point[loaded], atol=1e-5)
     np.testing.assert_allclose(left.torque[loaded], ref.torque[loaded], atol=1e-5)
     np.testing.assert_array_equal(fixed.feet["r"].force, clean.feet["r"].force)  # zeroed: untouched
+
+
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+def test_kistler_plate_reads_as_the_same_wrench(c3d_file, tmp_path):
+    """A Kistler plate (type 3: four 3-axis sensors at (±a, ±b), eight channels) recording the
+    same wrench as plate 1's type-2 channels gives the same forces, points and torques."""
+    kistler = write_c3d(tmp_path / "kistler.c3d", kistler=True)
+    feet = {"r": [0, 2], "l": 1}
+    _, ref = read_c3d(c3d_file, plate_feet=feet)
+    _, got = read_c3d(kistler, plate_feet=feet)
+    np.testing.assert_allclose(got.feet["l"].force, ref.feet["l"].force, atol=1e-3)
+    np.testing.assert_allclose(got.feet["l"].point, ref.feet["l"].point, atol=1e-6)
+    np.testing.assert_allclose(got.feet["l"].torque, ref.feet["l"].torque, atol=1e-5)
+    np.testing.assert_array_equal(got.feet["r"].force, ref.feet["r"].force)
+    force, cop, _, _ = true_wrench(1)
+    loaded = force[:, 2] >= 10.0
+    np.testing.assert_allclose(got.feet["l"].point[loaded], to_opensim_si(cop, 1e-3)[loaded], atol=1e-6)
+
+
+def test_unsupported_plate_type_is_a_clear_error(c3d_file, tmp_path):
+    c = ezc3d.c3d(str(c3d_file))
+    c["parameters"]["FORCE_PLATFORM"]["TYPE"]["value"] = np.array([2, 6, 2])
+    c.write(str(tmp_path / "type6.c3d"))
+    with pytest.raises(UserError) as e:
+        read_c3d(tmp_path / "type6.c3d")
+    assert e.value.what.startswith("cannot read the force platforms: Type 6 is not supported")
+    assert ".mot" in e.value.hint
 
 
 def test_not_a_c3d(tmp_path):

@@ -7,15 +7,16 @@ along +x have their right side at +z). ``"y"`` keeps the lab frame as it is (the
 y up). ``"auto"`` (default) takes the axis the force plates' surfaces face (z without plates).
 The walking direction is found later (:mod:`gaitfd.prep.heading`).
 
-Force platforms (ezc3d ``extract_forceplat_data=True``, types 1–4) give force, centre of pressure
-(CoP) and free moment ``Tz`` per platform in the lab frame. Each foot gets the wrench *acting on
-the foot*: when a plate reports the force on the plate (vertical component negative while loaded),
-force and free moment are negated. Where the vertical force is below ``unloaded_n`` the CoP is
-undefined: the point is set to the plate centre and the free moment to 0. Plates are assigned to
-feet with ``plate_feet`` (0-based plate numbers, e.g. ``{"r": 1, "l": 0}``, or lists of plates for
-overground walks over several plates, whose wrenches are added and whose CoP is recomputed on the
-plates' mean surface height). Without ``plate_feet`` the plates are returned unassigned
-(``ForceData.plates``): :mod:`gaitfd.prep.plates` gives each plate contact to the foot standing on it.
+Force platforms (ezc3d ``extract_forceplat_data=True``, types 1–4; type 3: Kistler's eight channels)
+give force, centre of pressure (CoP) and free moment ``Tz`` per platform in the lab frame. Each foot
+gets the wrench *acting on the foot*: when a plate reports the force on the plate (vertical
+component negative while loaded), force and free moment are negated. Where the vertical force is
+below ``unloaded_n`` the CoP is undefined: the point is set to the plate centre and the free moment
+to 0. Plates are assigned to feet with ``plate_feet`` (0-based plate numbers, e.g. ``{"r": 1, "l":
+0}``, or lists of plates for overground walks over several plates, whose wrenches are added and
+whose CoP is recomputed on the plates' mean surface height). Without ``plate_feet`` the plates are
+returned unassigned (``ForceData.plates``): :mod:`gaitfd.prep.plates` gives each plate contact to
+the foot standing on it.
 
 A marker is missing where its residual is negative, or at exactly (0, 0, 0) (the gap filler's
 rule, :func:`gaitfd.io.trc.fill_marker_gaps`). Time starts at 0 at the first stored frame, for markers and
