@@ -227,7 +227,8 @@ CASES = [
     Case("trc_marker_no_data", T(lambda t: trc_blank(f(WALK)(t), "L.Toe.Tip")), WALK),
     Case("trc_marker_long_gap",  # the auto window would move past the gap; one given across it cannot
          T(lambda t: (trc_blank(f(WALK)(t), "Sternum", slice(40, 80)), window(t, 0.618, 1.852))), "window"),
-    Case("trc_z_up", T(lambda t: trc_z_up(f(WALK)(t))), WALK),
+    Case("trc_z_up_said_y_up",   # without vertical_axis the walk would be turned y up (and run)
+         T(lambda t: (trc_z_up(f(WALK)(t)), replace(t, "[markers]", '[markers]\nvertical_axis = "y"'))), WALK),
     Case("map_auto_none_fits",
          T(lambda t: (replace(t, 'map = "opensim-gait"', ""), trc_rename(f(WALK)(t), "R.ASIS", "R.Pelvis.Front"))), WALK),
     Case("static_cluster_marker_absent",

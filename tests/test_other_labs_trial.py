@@ -92,3 +92,52 @@ def test_turned_trial_reads_as_the_original(turned):
     np.testing.assert_allclose(ts, to)
     for name in o.model.marker_names:
         np.testing.assert_allclose(ms[name], mo[name], atol=1e-6)
+
+
+@pytest.fixture(scope="module")
+def z_up(tmp_path_factory):
+    """The shipped trial written in a z-up lab (markers, static and forces), as Cortex or OpenSim's
+    C3DFileAdapter write it: read with no setting."""
+    from gaitfd.io.data import AXIS_MAPS
+
+    d = tmp_path_factory.mktemp("z_up")
+    to_lab = AXIS_MAPS["z"].T   # y up → the z-up lab: (x, y, z) → (x, −z, y)
+    for name in ("subject01_walk.trc", "subject01_static.trc"):
+        _write_trc(d / name, read_trc(DATA / name), to_lab)
+    grf = read_sto(DATA / "subject01_walk_grf.mot")
+    data = grf.data.copy()
+    for name in grf.names:
+        if name.endswith("x"):
+            block = [grf.names.index(name[:-1] + c) for c in "xyz"]
+            data[:, block] = grf.data[:, block] @ to_lab.T
+    write_sto(d / "grf.mot", grf.time, grf.names, data, name="grf", in_degrees=False)
+    shutil.copy(DATA / "subject01_walk_grf.xml", d / "grf.xml")
+    text = ('name = "z_up"\nmass_kg = 72.6\n[markers]\nfile = "subject01_walk.trc"\n'
+            'static = "subject01_static.trc"\n[forces]\nfile = "grf.mot"\nexternal_loads = "grf.xml"\n')
+    (d / "trial.toml").write_text(text)
+    (d / "y.toml").write_text(text.replace("[forces]", 'vertical_axis = "y"\n[forces]'))
+    return d
+
+
+def test_z_up_trial_reads_as_the_original(z_up):
+    from gaitfd.errors import UserError
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        orig = check_inputs(load_trial(load_trial_spec(default_trial_path())))
+        trial = load_trial(load_trial_spec(z_up / "trial.toml"))
+        c = check_inputs(trial)
+    assert trial.forces.vertical_axis == "z"
+    assert c.inputs["heading"]["motion"]["vertical_axis"] == "z"
+    turned = [n for n in c.notes if "turned into OpenSim's frame, y up" in n]
+    assert len(turned) == 3, c.notes   # the walk, the static pose, the forces
+    assert c.window == pytest.approx(orig.window, abs=1e-9)
+    assert c.forces.ground_y_m == pytest.approx(orig.forces.ground_y_m, abs=1e-9)
+    for name in orig.static_lm:
+        np.testing.assert_allclose(c.static_lm[name], orig.static_lm[name], atol=1e-6)
+    for foot in "rl":
+        np.testing.assert_allclose(c.forces.feet[foot], orig.forces.feet[foot], atol=1e-6)
+    with pytest.raises(UserError) as e, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_inputs(load_trial(load_trial_spec(z_up / "y.toml")))
+    assert "stand" in e.value.what and "above the feet along z, not y" in e.value.what

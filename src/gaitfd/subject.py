@@ -16,8 +16,8 @@ from .io.trial import Trial
 from .model import ik
 from .model.landmarks import fill_from_clusters, motion_landmarks, static_landmarks
 from .model.markers import (
-    MarkerMap, check_marker_data, check_up_axis, choose_marker_map, load_marker_map, match_marker_case,
-    missing_segments, resolve_marker_map,
+    MarkerMap, check_marker_data, choose_marker_map, load_marker_map, match_marker_case,
+    missing_segments, resolve_marker_map, upright,
 )
 from .model.scaling import asymmetry_notes, build_subject_model, foot_landmark_locals
 from .model.segments import Model
@@ -231,14 +231,17 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     mmap, map_notes = resolve_marker_map(mmap, static, trial.markers)
     notes.extend(map_notes)
     check_marker_data(mmap, static, trial.markers)
-    for md in (trial.markers, trial.static):
-        if md is not None:
-            check_up_axis(mmap, md)
+    ups = [upright(mmap, md, spec.vertical_axis) if md is not None else (None, None)
+           for md in (trial.markers, trial.static)]
+    trial = replace(trial, markers=ups[0][0], static=ups[1][0])
+    notes.extend(note for _, note in ups if note)
     used = mmap.required_markers() | mmap.static_markers() | {m for ms in mmap.segment_markers.values() for m in ms}
     for md in (trial.markers, trial.static):
         notes.extend(msg for name, msg in (md.filled if md is not None else ()) if name in used)
     notes.extend(trial.forces.notes)
     markers, static, raw_forces, inputs["heading"] = _orient(mmap, trial.markers, trial.static, trial.forces)
+    if ups[0][1]:
+        inputs["heading"]["motion"]["vertical_axis"] = "z"
     markers, gap_notes = fill_from_clusters(mmap, markers, complete_span(mmap, markers))
     notes.extend(gap_notes)
     markers, marker_span = used_span(mmap, markers, notes)

@@ -227,12 +227,17 @@ def _y_up(src, dst):
 def test_opensims_own_c3d_adapter_output(tmp_path):
     """OpenSim's C3DFileAdapter output for walking2.c3d, plates at their origins and at the centre of
     pressure: read from the names alone, both give the same wrenches on the feet; the origin's one
-    is turned into the CoP form (both plates read 14 and 20 N unloaded, subtracted). Unrotated
-    (z up), the file is refused."""
-    with pytest.raises(UserError, match="largest along z .* not y up"):
-        load_forces(OPENSIM_C3D / "std_walking2_grfs.sto", None)
+    is turned into the CoP form (both plates read 14 and 20 N unloaded, subtracted). As written
+    (z up) it reads as turned y up by osimC3D's rotation."""
     origin = load_forces(_y_up(OPENSIM_C3D / "std_walking2_grfs.sto", tmp_path / "origin.sto"), None)
     cop = load_forces(_y_up(OPENSIM_C3D / "std_cop_walking2_grfs.sto", tmp_path / "cop.sto"), None)
+    z_up = load_forces(OPENSIM_C3D / "std_walking2_grfs.sto", None)
+    assert z_up.vertical_axis == "z" and origin.vertical_axis is None
+    assert any("largest along z (a z-up lab): turned into OpenSim's frame" in n for n in z_up.notes)
+    for a, b in zip(z_up.plates, origin.plates):
+        np.testing.assert_allclose(a.force, b.force, atol=1e-6)
+        np.testing.assert_allclose(a.point, b.point, atol=1e-9)
+        np.testing.assert_allclose(a.torque, b.torque, atol=1e-9)
     assert len(origin.plates) == len(cop.plates) == 2
     assert sum("not zeroed" in n for n in origin.notes) == 2 and sum("fixed" in n for n in origin.notes) == 2
     for a, b in zip(origin.plates, cop.plates):

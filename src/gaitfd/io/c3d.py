@@ -33,15 +33,10 @@ from pathlib import Path
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import (FootWrench, ForceData, MarkerData, cop_on_surface, drop_duplicate_markers,
-                            marker_labels, unloaded_baseline, without_unloaded_wrench)
+from gaitfd.io.data import (AXIS_MAPS, FootWrench, ForceData, MarkerData, cop_on_surface,
+                            drop_duplicate_markers, marker_labels, unloaded_baseline,
+                            without_unloaded_wrench)
 from gaitfd.io.trc import MAX_GAP_FRAMES, fill_marker_gaps, length_scale
-
-#: C3D lab vector -> gaitfd/OpenSim vector, per vertical axis: new = R @ old.
-AXIS_MAPS = {
-    "z": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]),
-    "y": np.eye(3),
-}
 
 #: POINT groups that hold model outputs, not markers (Vicon Plug-in Gait etc.).
 _NON_MARKER_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")

@@ -95,13 +95,27 @@ class FootWrench:
     torque: np.ndarray
 
 
+def turned_wrench(fw: FootWrench, R: np.ndarray) -> FootWrench:
+    """The same wrench with its force, point and torque rotated: new = R @ old."""
+    return FootWrench(force=fw.force @ R.T, point=fw.point @ R.T, torque=fw.torque @ R.T)
+
+
+#: lab vectors (x, y, z) → OpenSim's frame (y up) for a lab whose up axis is the key: z up maps to
+#: (x, z, −y), the rotation osimC3D's rotateData('x', -90) applies.
+AXIS_MAPS = {
+    "z": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]),
+    "y": np.eye(3),
+}
+
+
 @dataclass(frozen=True)
 class ForceData:
     """Ground reactions per foot: feet = {"r": FootWrench, "l": FootWrench}; time (n,) s.
 
     A C3D file read without a plate-to-foot assignment has no feet yet but its force plates:
     plates[k] the wrench on whatever stands on plate k, plate_corners[k] (4, 3) m its corners.
-    vertical_axis: the lab's up axis a C3D file was read with ("z" or "y"; None for other files);
+    vertical_axis: the lab's up axis a C3D file was read with ("z" or "y"), "z" for a .mot turned
+    from a z-up lab, else None;
     notes: what the reader corrected (one line each, for the run's notes).
     """
 

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import FootWrench, ForceData, cop_on_surface, unloaded_baseline, without_unloaded_wrench
+from gaitfd.io.data import (AXIS_MAPS, FootWrench, ForceData, cop_on_surface, turned_wrench, unloaded_baseline,
+                            without_unloaded_wrench)
 from gaitfd.io.sto import read_sto, read_text_file, regular_time
 
 FEET = ("r", "l")
@@ -269,7 +270,6 @@ def _wrench(table, cols: ForceColumns, path: Path) -> FootWrench:
         return np.column_stack([table.column(prefix + a) for a in "xyz"])
 
     force, point = block(cols.force_identifier), block(cols.point_identifier)
-    _check_vertical(force, cols.force_identifier, path)
     torque = block(cols.torque_identifier) if cols.torque_identifier else np.zeros_like(force)
     unloaded = np.abs(force[:, 1]) < UNLOADED_N
     for arr in (point, torque):
@@ -292,15 +292,22 @@ def _outline(w: FootWrench, on_N: float = 20.0) -> np.ndarray:
     return np.array([[hi[0], y, hi[1]], [lo[0], y, hi[1]], [lo[0], y, lo[1]], [hi[0], y, lo[1]]])
 
 
-def _check_vertical(f: np.ndarray, force: str, path: Path) -> None:
-    """A ``UserError`` when a loaded force (n, 3), columns ``force`` x/y/z, is largest along x or z:
-    the file is not y up."""
-    rms = np.sqrt(np.nanmean(np.square(f), axis=0))
-    if np.nanmax(np.abs(f)) > 100.0 and rms[1] < max(rms[0], rms[2]):
-        axis = "xz"[int(rms[2] > rms[0])]
-        raise UserError(path, f"the force columns {force}… are largest along {axis} ({max(rms[0], rms[2]):.0f} N RMS, "
-                              f"{rms[1]:.0f} N along y): the file is not y up",
-                        "write the forces in OpenSim's frame (y up), as the markers (e.g. osimC3D's rotateData)")
+def _up_axis(wrenches: dict[str, FootWrench], path: Path) -> str:
+    """"y" or "z": the axis every loaded force {columns: wrench} is largest along (a force never
+    above 100 N says nothing); a ``UserError`` when one is largest along x, or they disagree."""
+    axes = {}
+    for name, w in wrenches.items():
+        rms = np.sqrt(np.nanmean(np.square(w.force), axis=0))
+        if np.nanmax(np.abs(w.force)) > 100.0:
+            axes[name] = "xyz"[int(np.argmax(rms))]
+            if axes[name] == "x":
+                raise UserError(path, f"the force columns {name}… are largest along x ({rms[0]:.0f} N RMS, "
+                                      f"{max(rms[1], rms[2]):.0f} N along y or z): neither y nor z is up",
+                                "write the forces in OpenSim's frame (y up), as the markers")
+    if len(set(axes.values())) > 1:
+        raise UserError(path, "the forces are not up along one axis: " + ", ".join(f"{n}… along {a}" for n, a in axes.items()),
+                        "write every force in one lab frame")
+    return next(iter(axes.values()), "y")
 
 
 def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | None) -> ForceData:
@@ -310,8 +317,10 @@ def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | 
     ``gaitfd.prep.plates`` hands to the feet standing on them (each plate's outline: the box its
     loaded centre of pressure covers).
 
-    A NaN point of application is replaced by 0 where the foot carries less than ``UNLOADED_N``
-    (its torque then set to 0 too); any other NaN is an error.
+    Forces largest along z (a z-up lab, as OpenSim's C3DFileAdapter writes it) are turned into
+    OpenSim's frame, y up (``AXIS_MAPS["z"]``, with a note; ``vertical_axis`` "z"); largest along x
+    is an error. A NaN point of application is replaced by 0 where the foot carries less than
+    ``UNLOADED_N`` (its torque then set to 0 too); any other NaN is an error.
     """
     path = Path(mot_path)
     table = read_sto(path)
@@ -334,14 +343,22 @@ def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | 
         raise UserError(path, f"time is not increasing: row {k + 2} has t = {table.time[k + 1]:g} s "
                               f"after t = {table.time[k]:g} s")
     time, rate = regular_time(table.time)
+    raw = {c.force_identifier: _wrench(table, c, path) for c in (*columns.values(), *plates)}
+    axis = _up_axis(raw, path)
+    if axis == "z":
+        raw = {k: turned_wrench(w, AXIS_MAPS["z"]) for k, w in raw.items()}
+        notes.append(f"{path}: the forces are largest along z (a z-up lab): turned into OpenSim's frame, "
+                     f"y up ((x, y, z) → (x, z, −y))")
+    vertical = "z" if axis == "z" else None
     if plates:
-        wrenches = tuple(_in_si(_wrench(table, c, path), f"plate {c.force_identifier}", path, notes) for c in plates)
+        wrenches = tuple(_in_si(raw[c.force_identifier], f"plate {c.force_identifier}", path, notes) for c in plates)
         notes.insert(0, f"{path}: the force columns' names say no side: {len(plates)} force plate(s) "
                         f"({', '.join(c.force_identifier for c in plates)}) go to the feet standing on them")
         return ForceData(time=time, feet={}, rate_hz=rate, source=path, plates=wrenches,
-                         plate_corners=tuple(_outline(w) for w in wrenches), notes=tuple(notes))
-    feet = {foot: _wrench(table, cols, path) for foot, cols in columns.items()}
+                         plate_corners=tuple(_outline(w) for w in wrenches), vertical_axis=vertical,
+                         notes=tuple(notes))
+    feet = {foot: raw[cols.force_identifier] for foot, cols in columns.items()}
     if from_names:
         feet = {foot: _in_si(w, f"the {'right' if foot == 'r' else 'left'} foot's force", path, notes)
                 for foot, w in feet.items()}
-    return ForceData(time=time, feet=feet, rate_hz=rate, source=path, notes=tuple(notes))
+    return ForceData(time=time, feet=feet, rate_hz=rate, source=path, vertical_axis=vertical, notes=tuple(notes))

@@ -10,7 +10,8 @@ Schema (every key optional unless marked *required*; paths are relative to the t
     file = "walk.trc"                # required; .trc or .c3d
     static = "static.trc"            # static pose (.trc or .c3d)
     map = "opensim-gait"             # a marker map shipped in gaitfd/data/maps, a .toml path, or "auto"
-    vertical_axis = "auto"           # .c3d only: the lab's up axis, "z", "y" or "auto" (the plates')
+    vertical_axis = "auto"           # the lab's up axis, "z", "y" or "auto" (C3D: the plates'; TRC: the
+                                     # pelvis above the feet)
     [forces]
     file = "walk_grf.mot"            # required unless markers.file is a .c3d; .mot/.sto (or .c3d)
     external_loads = "walk_grf.xml"  # OpenSim ExternalLoads, OR the two tables below
@@ -80,8 +81,8 @@ class TrialSpec:
 
     mass_kg kg (None: from the C3D, set by :func:`load_trial`, else weighed by the plates);
     height_m m or None; sex "male" | "female"; marker_map: the map name or path as written ("auto"
-    by default), marker_map_path: the map file (None for "auto"); vertical_axis: C3D lab up axis
-    ("auto", "z", "y");
+    by default), marker_map_path: the map file (None for "auto"); vertical_axis: the markers' lab
+    up axis ("auto", "z", "y");
     forces_file None when the forces come from the markers' C3D; for .mot/.sto forces one of
     external_loads / force_columns, or neither (the columns' names say the feet, or are plates:
     :func:`gaitfd.io.external_loads.load_forces`); plate_feet: 0-based plates per foot (C3D) or
@@ -173,10 +174,6 @@ def load_trial_spec(path: str | os.PathLike) -> TrialSpec:
     if vertical_axis not in (*AXIS_MAPS, "auto"):
         raise c.err("markers.vertical_axis",
                     f"must be \"auto\", \"z\" or \"y\", got {markers['vertical_axis']!r}")
-    uses_c3d = markers_file.suffix.lower() == ".c3d" or (
-        static_file is not None and static_file.suffix.lower() == ".c3d")
-    if "vertical_axis" in markers and not uses_c3d:
-        raise c.err("markers.vertical_axis", "only applies to .c3d files")
 
     forces_file, external_loads, columns, plates = _forces(c, table(doc, "forces"), markers_file)
 

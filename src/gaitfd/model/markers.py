@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UserError
-from ..io.data import MarkerData
+from ..io.data import AXIS_MAPS, MarkerData
 from .hip_centre import HIP_METHODS, check_hip_table
 from .segments import HUMAN_SEGMENTS
 
@@ -324,9 +324,8 @@ def missing_segments(mmap: MarkerMap) -> list[str]:
     return [seg for seg, lms in SEGMENT_LANDMARKS.items() if not all(lm in mmap.landmarks for lm in lms)]
 
 
-def check_up_axis(mmap: MarkerMap, md: MarkerData) -> None:
-    """The pelvis must stand above the feet along y (up) in the file as read: a marker file written
-    in a z-up lab frame (TRC) or read with the wrong vertical axis is an error naming the axis."""
+def _pelvis_over_feet(mmap: MarkerMap, md: MarkerData) -> np.ndarray | None:
+    """(3,) m the pelvis markers' median position less the feet's (None when either is unknown)."""
     def median_of(names):
         idx = [md.index(m) for m in dict.fromkeys(names) if m in md.names]
         return np.nanmedian(md.xyz[:, idx, :].reshape(-1, 3), axis=0) if idx else np.full(3, np.nan)
@@ -335,14 +334,35 @@ def check_up_axis(mmap: MarkerMap, md: MarkerData) -> None:
     feet = median_of(m for k in ("r_heel", "l_heel", "r_toe", "l_toe") if k in lms
                      for m in lms[k].static.get("mid", ()))
     d = pelvis - feet
-    if not np.all(np.isfinite(d)) or (d[1] > 0 and d[1] >= max(abs(d[0]), abs(d[2]))):
-        return
-    axis = "xyz"[int(np.argmax(np.abs(d)))]
-    sign = "" if d["xyz".index(axis)] > 0 else "-"
-    hint = ("set markers.vertical_axis in the trial file" if md.source and Path(md.source).suffix.lower() == ".c3d"
-            else "write the file in OpenSim's frame (y up), as the forces")
+    return d if np.all(np.isfinite(d)) else None
+
+
+def _up(d: np.ndarray) -> str:
+    """The signed lab axis ("y", "-z", …) d points along most."""
+    k = int(np.argmax(np.abs(d)))
+    return ("" if d[k] > 0 else "-") + "xyz"[k]
+
+
+def upright(mmap: MarkerMap, md: MarkerData, vertical_axis: str = "auto") -> tuple[MarkerData, str | None]:
+    """(md y up, note): a TRC (any file but a C3D, which its reader turns) whose pelvis stands above
+    its feet along z, with ``vertical_axis`` "auto", or any TRC with "z", is turned into OpenSim's
+    frame (``AXIS_MAPS["z"]``: (x, y, z) → (x, z, −y)), with a note. The pelvis must then stand
+    above the feet along y: else a ``UserError`` naming the axis (e.g. a C3D read with the wrong
+    vertical axis)."""
+    d = _pelvis_over_feet(mmap, md)
+    c3d = bool(md.source) and Path(md.source).suffix.lower() == ".c3d"
+    note = None
+    if not c3d and (vertical_axis == "z" or (vertical_axis == "auto" and d is not None and _up(d) == "z")):
+        md = replace(md, xyz=md.xyz @ AXIS_MAPS["z"].T)
+        d = None if d is None else AXIS_MAPS["z"] @ d
+        note = (f"{file_label(md)}: the markers are z up (the pelvis above the feet along z): turned into "
+                f"OpenSim's frame, y up ((x, y, z) → (x, z, −y))")
+    if d is None or _up(d) == "y":
+        return md, note
+    hint = "set markers.vertical_axis in the trial file" if c3d else \
+        "write the file in OpenSim's frame (y up), or set markers.vertical_axis = \"z\" for a z-up lab"
     raise UserError(str(md.source or "markers"), f"the pelvis markers stand {np.linalg.norm(d):.2f} m above "
-                    f"the feet along {sign}{axis}, not y: the file is not y up", hint)
+                    f"the feet along {_up(d)}, not y: the file is not y up", hint)
 
 
 def check_marker_data(mmap: MarkerMap, static: MarkerData, motion: MarkerData) -> None:

@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import FootWrench, ForceData, MarkerData
+from gaitfd.io.data import ForceData, MarkerData, turned_wrench
 
 UP = np.array([0.0, 1.0, 0.0])
 
@@ -107,12 +107,8 @@ def rotate_markers(md: MarkerData, R: np.ndarray) -> MarkerData:
     return replace(md, xyz=md.xyz @ R.T)
 
 
-def _rotate_wrench(fw: FootWrench, R: np.ndarray) -> FootWrench:
-    return FootWrench(force=fw.force @ R.T, point=fw.point @ R.T, torque=fw.torque @ R.T)
-
-
 def rotate_forces(fd: ForceData, R: np.ndarray) -> ForceData:
     """The same ground reactions (feet and unassigned plates) in the rotated frame."""
-    return replace(fd, feet={f: _rotate_wrench(w, R) for f, w in fd.feet.items()},
-                   plates=tuple(_rotate_wrench(w, R) for w in fd.plates),
+    return replace(fd, feet={f: turned_wrench(w, R) for f, w in fd.feet.items()},
+                   plates=tuple(turned_wrench(w, R) for w in fd.plates),
                    plate_corners=tuple(c @ R.T for c in fd.plate_corners))
