@@ -71,3 +71,24 @@ def test_case3_tuning_resumes_to_the_same_weights(tuned, tmp_path):
     assert p.returncode == 0, p.stderr
     assert (part / "weights_case3.toml").read_bytes() == (full / "weights_case3.toml").read_bytes()
     assert json.loads((part / "summary.json").read_text())["weights_case3"]["resumed_from"] == 1
+
+
+class _Bowl:
+    """A picklable stand-in for Case3Objective: a quadratic bowl around log-weights 0."""
+    grf0 = np.full(6, 1e-3)
+
+    def __call__(self, x):
+        return float(np.sum(np.square(x)))
+
+
+def test_case3_tuning_starts_from_weights_beyond_its_bounds():
+    """Case-2 weights refined in the loop may lie past the ±ln 100 search box (0.0095 was one):
+    the search starts from them anyway (before: pycma's 'argument of inverse must be within the
+    given bounds', an internal error of gaitfd tune-weights --case 3)."""
+    from gaitfd.calibrate.weights import LOG_BOUND, tune_case3_weights
+
+    x0 = np.zeros(20)
+    x0[4] = -LOG_BOUND - 0.1
+    tw = tune_case3_weights(_Bowl(), x0, generations=3, popsize=4, seed=0, workers=1, progress=False)
+    assert tw.uniform_cost_m == pytest.approx(np.sum(np.square(x0)))
+    assert tw.cost_m < tw.uniform_cost_m

@@ -177,12 +177,12 @@ def tune_case3_weights(objective: Case3Objective, x0, generations: int = GENERAT
                        scheduler: str | None = None, checkpoint: str | Path | None = None,
                        resume: bool = False, progress: bool | None = None) -> WeightsTuning:
     """CMA-ES over case 3's 20 log-weights from x0 (σ0 = SIGMA0_CASE3); ``uniform_cost_m`` of the
-    result is the start's cost (x0), and the start is kept if nothing beat it."""
+    result is the start's cost (x0), and the start is kept if nothing beat it. The bounds
+    (±LOG_BOUND) widen to hold x0 (case-2 weights refined in the loop may lie beyond them)."""
     t0 = time.perf_counter()
     x0 = np.asarray(x0, float)
-    n = x0.size
-    config = CMAConfig(x0=x0, sigma0=SIGMA0_CASE3, lower=np.full(n, -LOG_BOUND),
-                       upper=np.full(n, LOG_BOUND), popsize=popsize, generations=generations, seed=seed)
+    config = CMAConfig(x0=x0, sigma0=SIGMA0_CASE3, lower=np.minimum(-LOG_BOUND, x0),
+                       upper=np.maximum(LOG_BOUND, x0), popsize=popsize, generations=generations, seed=seed)
     with Evaluator(workers=workers, scheduler=scheduler) as ev:
         res = minimize(objective, CMAES, config, evaluator=ev, checkpoint=checkpoint, resume=resume,
                        progress=progress, label="tuning case-3 weights")
