@@ -7,8 +7,9 @@ Everything goes through the real CLI (`gaitfd run`, `gaitfd simulate --cases 2`)
 time. On the shipped trial, case 2 is scored on four windows (right cycle, 0.618–2.450 s, left
 cycle, 1.0–2.4 s starting in single support) with:
 
-- the shipped calibration (feet: GA, seed 0; weights: CMA-ES, seed 0, tuned on the right cycle and
-  on the longest measured window 0.618–2.459 s, so they have seen every window scored here);
+- the shipped calibration (what `gaitfd run --seed 0` writes on the trial: feet and weights tuned
+  on the right cycle and on the longest measured window 0.618–2.459 s, so they have seen every
+  window scored here);
 - uniform weights (all 1) and the shipped feet;
 - the feet and weights of `gaitfd run` on the right cycle only and on the left cycle only. `run`
   tunes on the trial's window *and* the longest measured window (which, on this trial, holds every
@@ -163,9 +164,9 @@ def _shipped(out_root: Path, tuning: bool) -> list[dict]:
         windows[name] = p
     # weight sets: dir label -> (tuned on, feet file, feet name, weights file, weights name)
     shipped_feet = DATA / "feet.toml"
-    sets = {"shipped": ("right cycle + 0.618–2.459 s (shipped)", shipped_feet, "shipped (GA)",
+    sets = {"shipped": ("right cycle + 0.618–2.459 s (shipped)", shipped_feet, "shipped",
                         DATA / "weights.toml", "shipped (tuned)"),
-            "uniform": ("— (all 1)", shipped_feet, "shipped (GA)", uniform, "uniform")}
+            "uniform": ("— (all 1)", shipped_feet, "shipped", uniform, "uniform")}
     if tuning:
         for j, (name, (win, (t_lo, t_hi))) in enumerate(TUNING.items()):
             stem = f"subject01_tune{j + 1}"
