@@ -141,3 +141,75 @@ def test_z_up_trial_reads_as_the_original(z_up):
         warnings.simplefilter("ignore")
         check_inputs(load_trial(load_trial_spec(z_up / "y.toml")))
     assert "stand" in e.value.what and "above the feet along z, not y" in e.value.what
+
+
+@pytest.fixture(scope="module")
+def split_belt(tmp_path_factory):
+    """The shipped walk as an instrumented split-belt treadmill writes it: one C3D (z-up lab, mm),
+    each belt a 2 m type-2 plate recording the force on the plate; a C3D static; no plate, belt
+    speed or axis in the trial file."""
+    ezc3d = pytest.importorskip("ezc3d")
+    from gaitfd.io.data import AXIS_MAPS
+
+    d = tmp_path_factory.mktemp("split_belt")
+    to_lab, n = AXIS_MAPS["z"].T, 150     # 150 frames at 60 Hz, 1,500 force samples at 600 Hz
+
+    def with_points(md, frames):
+        c = ezc3d.c3d()
+        pts = np.ones((4, len(md.names), frames))
+        pts[:3] = (md.xyz[:frames] @ to_lab.T * 1000.0).transpose(2, 1, 0)
+        c["data"]["points"] = pts
+        c["parameters"]["POINT"]["RATE"]["value"] = np.array([md.rate_hz])
+        c["parameters"]["POINT"]["LABELS"]["value"] = list(md.names)
+        c.add_parameter("POINT", "UNITS", ["mm"])
+        return c
+
+    def int_param(c, name, value):
+        c.add_parameter("FORCE_PLATFORM", name, np.asarray(value, float))
+        c["parameters"]["FORCE_PLATFORM"][name]["type"] = ezc3d.ezc3d.INT
+        c["parameters"]["FORCE_PLATFORM"][name]["value"] = np.asarray(value).astype(int)
+
+    walk, static = read_trc(DATA / "subject01_walk.trc"), read_trc(DATA / "subject01_static.trc")
+    grf = read_sto(DATA / "subject01_walk_grf.mot")
+    block = lambda p: grf.data[:10 * n, [grf.names.index(p + a) for a in "xyz"]] @ to_lab.T  # noqa: E731
+    c, channels, corners = with_points(walk, n), [], []
+    for (y0, y1), pre in (((-520.0, -20.0), ""), ((-20.0, 480.0), "1_")):   # right belt at lab y < 0
+        z = -7.5   # mm: the belts' surface, where the .mot's centres of pressure lie
+        corner = np.array([[1500.0, y1, z], [-500.0, y1, z], [-500.0, y0, z], [1500.0, y0, z]])
+        force = block(pre + "ground_force_v")
+        point = np.where(force[:, 2:] > 1.0, block(pre + "ground_force_p") * 1000.0, corner.mean(axis=0))
+        moment = np.cross(point - corner.mean(axis=0), -force) - block(pre + "ground_torque_") * 1000.0
+        channels.append(np.vstack([-force.T, moment.T]))            # N and N·mm on the plate
+        corners.append(corner.T)
+    c["parameters"]["ANALOG"]["RATE"]["value"] = np.array([600.0])
+    c["parameters"]["ANALOG"]["LABELS"]["value"] = [f"{q}{k}" for k in (1, 2) for q in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")]
+    c["data"]["analogs"] = np.vstack(channels)[None]
+    int_param(c, "USED", [2])
+    int_param(c, "TYPE", [2, 2])
+    int_param(c, "ZERO", [1, 0])
+    c.add_parameter("FORCE_PLATFORM", "CORNERS", np.stack(corners, axis=2))
+    c.add_parameter("FORCE_PLATFORM", "ORIGIN", np.zeros((3, 2)))
+    int_param(c, "CHANNEL", np.arange(1, 13).reshape(2, 6).T)
+    c.add_parameter("FORCE_PLATFORM", "CAL_MATRIX", np.zeros((6, 6, 2)))
+    c.write(str(d / "walk.c3d"))
+    with_points(static, static.time.size).write(str(d / "static.c3d"))
+    (d / "trial.toml").write_text('name = "split_belt"\nmass_kg = 72.6\n[markers]\nfile = "walk.c3d"\n'
+                                  'static = "static.c3d"\n')
+    return d
+
+
+def test_split_belt_treadmill_c3d_reads_as_the_original(split_belt):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        orig = check_inputs(load_trial(load_trial_spec(default_trial_path())))
+        c = check_inputs(load_trial(load_trial_spec(split_belt / "trial.toml")))
+    assert c.window == pytest.approx(orig.window, abs=1e-9)
+    assert c.forces.belt_speed_mps == pytest.approx(orig.forces.belt_speed_mps, abs=1e-6)
+    assert c.forces.ground_y_m == pytest.approx(orig.forces.ground_y_m, abs=1e-6)
+    for name in orig.static_lm:
+        np.testing.assert_allclose(c.static_lm[name], orig.static_lm[name], atol=1e-6)
+    for foot in "rl":   # each foot's sagittal wrench (fx, fy N; moment about x = 0 on the ground, N·m)
+        got, ref = c.forces.feet[foot], orig.forces.feet[foot][:1500]    # (1,500 of 1,501 samples)
+        np.testing.assert_allclose(got[:, :2], ref[:, :2], atol=1e-3)
+        # the .mot's horizontal free torques (≤ 7 N·m) go into a plate's centre of pressure
+        np.testing.assert_allclose(got[:, 3] + got[:, 2] * got[:, 1], ref[:, 3] + ref[:, 2] * ref[:, 1], atol=1e-3)

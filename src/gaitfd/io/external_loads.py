@@ -26,6 +26,8 @@ FEET = ("r", "l")
 
 #: below this vertical force (N) a NaN point of application is harmless (foot unloaded).
 UNLOADED_N = 1.0
+#: a plate read from a .mot carries a contact above this vertical force (N), as in gaitfd.prep.plates.
+LOADED_N = 20.0
 
 
 @dataclass(frozen=True)
@@ -230,13 +232,13 @@ def _in_si(w: FootWrench, what: str, path: Path, notes: list) -> FootWrench:
     force, point, torque = w.force, w.point, w.torque
     fy = force[:, 1]
     peak = float(np.max(np.abs(fy)))
-    if peak < 20.0:
+    if peak < LOADED_N:
         return w
     if fy[np.argmax(np.abs(fy))] < 0:
         force, torque = -force, -torque
         notes.append(f"{path}: {what}: the vertical force is negative while loaded: read as the force on "
                      f"the plate, and turned into the force on the foot")
-    loaded = np.abs(force[:, 1]) >= max(20.0, 0.1 * peak)
+    loaded = np.abs(force[:, 1]) >= max(LOADED_N, 0.1 * peak)
     fixed = np.ptp(point[loaded], axis=0).max() <= FIXED_POINT_M * max(1.0, float(np.abs(point[loaded]).max()))
     if fixed and not np.any(torque[loaded]):
         raise UserError(path, f"{what}: the point of application does not move while loaded and there is no moment",
@@ -253,7 +255,7 @@ def _in_si(w: FootWrench, what: str, path: Path, notes: list) -> FootWrench:
         if fixed:
             notes.append(f"{path}: {what}: the point of application is fixed (a plate's origin): the centre of "
                          f"pressure is computed from the moments, on the horizontal plane through that point")
-        loaded = np.abs(force[:, 1]) >= max(20.0, 0.1 * peak)
+        loaded = np.abs(force[:, 1]) >= max(LOADED_N, 0.1 * peak)
     far = float(np.abs(point[loaded][:, [0, 2]]).max())
     if far > MM_ABOVE_M:
         point, torque = point * 1e-3, torque * 1e-3
@@ -283,7 +285,7 @@ def _wrench(table, cols: ForceColumns, path: Path) -> FootWrench:
     return FootWrench(force=force, point=point, torque=torque)
 
 
-def _outline(w: FootWrench, on_N: float = 20.0) -> np.ndarray:
+def _outline(w: FootWrench, on_N: float = LOADED_N) -> np.ndarray:
     """(4, 3) m corners of the horizontal box the plate's loaded CoP covers, PLATE_MARGIN_M wider."""
     loaded = w.force[:, 1] >= on_N
     cop = w.point[loaded] if loaded.any() else w.point[:1]
