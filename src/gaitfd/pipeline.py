@@ -108,7 +108,7 @@ def cmd_tune_weights(args, rep) -> int:
 
 def cmd_run(args, rep) -> int:
     """The whole pipeline: inverse → feet (GA) → weights (CMA-ES) → feet in the loop → weights in the
-    loop → cases → report."""
+    loop → case 3's weights (CMA-ES, when case 3 runs) → cases → report."""
     t0 = time.perf_counter()
     out = out_dir(args)
     trial, checked = load_checked(args, rep)
@@ -120,15 +120,22 @@ def cmd_run(args, rep) -> int:
     if args.feet_method == "loop":
         feet = loop_feet_stage(args, rep, out, subject, inv, feet, weights, extra)
         weights = loop_weights_stage(args, rep, out, subject, inv, feet, weights, extra)
+    weights3 = None
+    if args.feet_method == "loop" and 3 in args.cases and not args.case3_grf_weights:
+        from .case3_tuning import tune_case3_stage
+
+        weights3 = tune_case3_stage(args, rep, out, subject, inv, feet, weights, tuning_windows(subject), extra)
     settings = {"cases": args.cases, "step_ms": args.step_ms, "seed": args.seed, "workers": args.workers,
                 "case3_grf_weights": list(args.case3_grf_weights or ()) or "derived",
                 "case1_outputs": args.case1_outputs,
                 "scheduler": args.scheduler,
                 "feet": "calibrated in this run: " + ("GA, then in the loop (CMA-ES)" if args.feet_method == "loop" else "GA (the paper)"),
                 "weights": "tuned (CMA-ES) in this run" + (", then refined in the loop" if args.feet_method == "loop" else ""),
+                "case3_weights": "tuned (CMA-ES) in this run: weights_case3.toml" if weights3 is not None else None,
                 "gains": {"cp": 1e3, "cv": 2 * 1e3 ** 0.5, "kp": 1e3},
                 "trial_file": str(trial.spec.path)}
-    code = simulate_all(args, rep, out, subject, inv, feet, weights, settings, extra, write_calibration=False)
+    code = simulate_all(args, rep, out, subject, inv, feet, weights, settings, extra, write_calibration=False,
+                        case3_weights=weights3)
     rep.info(f"gaitfd run: {time.perf_counter() - t0:.0f} s in all")
     return code
 
