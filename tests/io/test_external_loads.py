@@ -265,3 +265,20 @@ def test_a_plate_never_stepped_on_is_no_axis_problem(tmp_path):
         fh.write("endheader\n" + "\t".join(["time", *cols]) + "\n")
         np.savetxt(fh, np.column_stack([feet.time, *cols.values()]), delimiter="\t", fmt="%.10g")
     assert len(load_forces(path, None).plates) == 3
+
+
+def test_forces_along_x_or_along_two_axes_are_refused(tmp_path):
+    """A loaded force largest along x is no lab's up axis; forces up along different axes in one
+    file are two lab frames. Both stop with one line naming the columns."""
+    from gaitfd.io.sto import read_sto, write_sto
+
+    grf = read_sto(MOT)
+    cols = {n: i for i, n in enumerate(grf.names)}
+    for name, pre, axis in (("x_up.mot", "ground_force_v", "x"), ("mixed.mot", "1_ground_force_v", "z")):
+        data = grf.data.copy()   # that force's y column exchanged with its x or z one
+        data[:, [cols[pre + axis], cols[pre + "y"]]] = grf.data[:, [cols[pre + "y"], cols[pre + axis]]]
+        write_sto(tmp_path / name, grf.time, grf.names, data, name="grf", in_degrees=False)
+    with pytest.raises(UserError, match=r"ground_force_v… are largest along x .*neither y nor z is up"):
+        load_forces(tmp_path / "x_up.mot", read_external_loads(XML))
+    with pytest.raises(UserError, match=r"not up along one axis: ground_force_v… along y, 1_ground_force_v… along z"):
+        load_forces(tmp_path / "mixed.mot", read_external_loads(XML))
