@@ -42,6 +42,19 @@ def _write_trc(path, md, R, extra=None):
     path.write_text("\n".join(lines) + "\n")
 
 
+def _write_forces(d, R):
+    """The shipped forces with every vector (force, point, torque) rotated by R, as d/grf.mot, and
+    their ExternalLoads file as d/grf.xml."""
+    grf = read_sto(DATA / "subject01_walk_grf.mot")
+    data = grf.data.copy()
+    for name in grf.names:
+        if name.endswith("x"):
+            block = [grf.names.index(name[:-1] + c) for c in "xyz"]
+            data[:, block] = grf.data[:, block] @ R.T
+    write_sto(d / "grf.mot", grf.time, grf.names, data, name="grf", in_degrees=False)
+    shutil.copy(DATA / "subject01_walk_grf.xml", d / "grf.xml")
+
+
 @pytest.fixture(scope="module")
 def turned(tmp_path_factory):
     d = tmp_path_factory.mktemp("turned")
@@ -51,14 +64,7 @@ def turned(tmp_path_factory):
     junk[:5] = 1000.0  # an unlabelled marker, seen for 5 frames only
     _write_trc(d / "walk.trc", walk, Rw, extra=("*3", junk))
     _write_trc(d / "static.trc", static, Rs)
-    grf = read_sto(DATA / "subject01_walk_grf.mot")
-    data = grf.data.copy()
-    for j, name in enumerate(grf.names):
-        if name.endswith("x"):
-            block = [grf.names.index(name[:-1] + c) for c in "xyz"]
-            data[:, block] = grf.data[:, block] @ Rw.T
-    write_sto(d / "grf.mot", grf.time, grf.names, data, name="grf", in_degrees=False)
-    shutil.copy(DATA / "subject01_walk_grf.xml", d / "grf.xml")
+    _write_forces(d, Rw)
     (d / "trial.toml").write_text('name = "turned"\nmass_kg = 72.6\n[markers]\nfile = "walk.trc"\n'
                                   'static = "static.trc"\n[forces]\nfile = "grf.mot"\n'
                                   'external_loads = "grf.xml"\n')
@@ -104,14 +110,7 @@ def z_up(tmp_path_factory):
     to_lab = AXIS_MAPS["z"].T   # y up → the z-up lab: (x, y, z) → (x, −z, y)
     for name in ("subject01_walk.trc", "subject01_static.trc"):
         _write_trc(d / name, read_trc(DATA / name), to_lab)
-    grf = read_sto(DATA / "subject01_walk_grf.mot")
-    data = grf.data.copy()
-    for name in grf.names:
-        if name.endswith("x"):
-            block = [grf.names.index(name[:-1] + c) for c in "xyz"]
-            data[:, block] = grf.data[:, block] @ to_lab.T
-    write_sto(d / "grf.mot", grf.time, grf.names, data, name="grf", in_degrees=False)
-    shutil.copy(DATA / "subject01_walk_grf.xml", d / "grf.xml")
+    _write_forces(d, to_lab)
     text = ('name = "z_up"\nmass_kg = 72.6\n[markers]\nfile = "subject01_walk.trc"\n'
             'static = "subject01_static.trc"\n[forces]\nfile = "grf.mot"\nexternal_loads = "grf.xml"\n')
     (d / "trial.toml").write_text(text)

@@ -11,7 +11,7 @@ import numpy as np
 
 from .contact.sole_height import soles_from_walk
 from .errors import UserError
-from .io.data import MarkerData
+from .io.data import MarkerData, turned_markers
 from .io.trial import Trial
 from .model import ik
 from .model.landmarks import fill_from_clusters, motion_landmarks, static_landmarks
@@ -21,7 +21,7 @@ from .model.markers import (
 )
 from .model.scaling import asymmetry_notes, build_subject_model, foot_landmark_locals
 from .model.segments import Model
-from .prep.heading import find_heading, rotate_forces, rotate_markers
+from .prep.heading import find_heading, rotate_forces
 from .prep.marker_span import complete_span, used_span
 from .prep.mass import mass_check
 from .prep.plates import assign_plates
@@ -193,13 +193,13 @@ def _orient(mmap, markers, static, forces):
     feet = [(h[0], t[0]) for h, t in _foot_marker_names(mmap).values() if h and t]
     info = {}
     hm = find_heading(markers, right, left)
-    markers, forces = rotate_markers(markers, hm.R), rotate_forces(forces, hm.R)
+    markers, forces = turned_markers(markers, hm.R), rotate_forces(forces, hm.R)
     info["motion"] = {"heading_deg": round(hm.angle_deg, 2) + 0.0, "from": hm.source}
     if forces.vertical_axis:
         info["motion"]["vertical_axis"] = forces.vertical_axis
     if static is not None:
         hs = find_heading(static, right, left, feet=feet)
-        static = rotate_markers(static, hs.R)
+        static = turned_markers(static, hs.R)
         info["static"] = {"heading_deg": round(hs.angle_deg, 2) + 0.0, "from": hs.source}
     return markers, static, forces, info
 

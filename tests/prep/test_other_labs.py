@@ -10,7 +10,8 @@ import pytest
 
 from gaitfd.errors import UserError
 from gaitfd.io.data import FootWrench, ForceData, MarkerData
-from gaitfd.prep.heading import find_heading, rotate_markers
+from gaitfd.io.data import turned_markers
+from gaitfd.prep.heading import find_heading
 from gaitfd.prep.plates import assign_plates
 from gaitfd.prep.static_pose import foot_flat_frame
 from gaitfd.prep.window import choose_window, foot_down
@@ -44,7 +45,7 @@ def test_any_horizontal_walking_direction_becomes_plus_x(angle):
     h = find_heading(md, ["RASI"], ["LASI"], feet=[("RHEE", "RTOE")])
     assert h.source == "travel"
     assert (h.angle_deg - angle + 180) % 360 - 180 == pytest.approx(0.0, abs=1e-6)
-    out = rotate_markers(md, h.R)
+    out = turned_markers(md, h.R)
     pelvis = out.xyz[:, :2].mean(axis=1)
     travel = pelvis[-1] - pelvis[0]
     assert travel[0] > 2.0 and abs(travel[2]) < 1e-9 and abs(travel[1]) < 1e-9  # along +x, level
@@ -56,7 +57,7 @@ def test_static_pose_gets_its_own_heading_from_the_pelvis():
     md = _pelvis_walk(90.0, speed=0.0)
     h = find_heading(md, ["RASI"], ["LASI"], feet=[("RHEE", "RTOE")])
     assert h.source.startswith("pelvis") and h.angle_deg == pytest.approx(90.0, abs=1e-9)
-    out = rotate_markers(md, h.R)
+    out = turned_markers(md, h.R)
     foot = out.marker("RTOE") - out.marker("RHEE")
     assert np.all(foot[:, 0] > 0.19) and np.allclose(foot[:, 2], 0.0, atol=1e-12)  # toe ahead of heel
 

@@ -3,7 +3,7 @@ y up, z to the subject's right)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -93,6 +93,11 @@ class FootWrench:
     force: np.ndarray
     point: np.ndarray
     torque: np.ndarray
+
+
+def turned_markers(md: MarkerData, R: np.ndarray) -> MarkerData:
+    """The same markers with every position rotated: new = R @ old."""
+    return replace(md, xyz=md.xyz @ R.T)
 
 
 def turned_wrench(fw: FootWrench, R: np.ndarray) -> FootWrench:

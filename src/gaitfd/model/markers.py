@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UserError
-from ..io.data import AXIS_MAPS, MarkerData
+from ..io.data import AXIS_MAPS, MarkerData, turned_markers
 from .hip_centre import HIP_METHODS, check_hip_table
 from .segments import HUMAN_SEGMENTS
 
@@ -353,7 +353,7 @@ def upright(mmap: MarkerMap, md: MarkerData, vertical_axis: str = "auto") -> tup
     c3d = bool(md.source) and Path(md.source).suffix.lower() == ".c3d"
     note = None
     if not c3d and (vertical_axis == "z" or (vertical_axis == "auto" and d is not None and _up(d) == "z")):
-        md = replace(md, xyz=md.xyz @ AXIS_MAPS["z"].T)
+        md = turned_markers(md, AXIS_MAPS["z"])
         d = None if d is None else AXIS_MAPS["z"] @ d
         note = (f"{file_label(md)}: the markers are z up (the pelvis above the feet along z): turned into "
                 f"OpenSim's frame, y up ((x, y, z) → (x, z, −y))")

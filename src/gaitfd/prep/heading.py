@@ -102,11 +102,6 @@ def find_heading(md: MarkerData, right: Sequence[str], left: Sequence[str], *,
     return Heading(R=R, angle_deg=angle, source=source)
 
 
-def rotate_markers(md: MarkerData, R: np.ndarray) -> MarkerData:
-    """The same markers with every position rotated: new = R @ old."""
-    return replace(md, xyz=md.xyz @ R.T)
-
-
 def rotate_forces(fd: ForceData, R: np.ndarray) -> ForceData:
     """The same ground reactions (feet and unassigned plates) in the rotated frame."""
     return replace(fd, feet={f: turned_wrench(w, R) for f, w in fd.feet.items()},
