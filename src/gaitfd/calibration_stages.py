@@ -149,7 +149,8 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
     rep.info(f"calibrating feet in the loop: CMA-ES (pycma), {GENERATIONS} generations × {POPSIZE}, seed "
              f"{args.seed}, simulated case 2 against the plates on " + ", ".join(f"{a:.3f}–{b:.3f} s" for a, b in wins))
     obj = loop_objective(subject, inv, feet, weights, wins)
-    cal = calibrate_feet_loop(obj, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
+    cal = calibrate_feet_loop(obj, GENERATIONS, POPSIZE, seed=args.seed, workers=args.workers,
+                              scheduler=args.scheduler,
                               checkpoint=out / FEET_LOOP_CHECKPOINT, resume=args.resume,
                               progress=rep.tty and not rep.quiet)
     p = cal.feet.params

@@ -1,0 +1,67 @@
+"""gaitfd run end to end on the shipped trial, every stage on a small budget: what it writes, the
+budgets it reports, and that its calibration files reproduce its cases through gaitfd simulate."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from gaitfd.cli import main
+from gaitfd.io.sto import read_sto
+
+# (module, generations, popsize): each optimiser's budget, cut down from minutes to seconds
+BUDGETS = {"gaitfd.calibrate.feet": (3, 8), "gaitfd.calibrate.weights": (2, 4),
+           "gaitfd.calibrate.feet_loop": (2, 4), "gaitfd.calibrate.weights_loop": (2, 4)}
+CASE3_GENERATIONS = 2
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    mp = pytest.MonkeyPatch()
+    for module, (gens, pop) in BUDGETS.items():
+        mp.setattr(f"{module}.GENERATIONS", gens)
+        mp.setattr(f"{module}.POPSIZE", pop)
+    mp.setattr("gaitfd.calibrate.weights.GENERATIONS_CASE3", CASE3_GENERATIONS)
+    out = tmp_path_factory.mktemp("run") / "R"
+    try:
+        code = main(["run", "--out", str(out), "--quiet", "--workers", "1", "--seed", "3"])
+    finally:
+        mp.undo()
+    assert code == 0
+    return out
+
+
+def test_run_writes_every_stage_with_the_budget_it_was_given(run):
+    for name in ("feet.toml", "weights.toml", "weights_case3.toml", "summary.json", "report.html",
+                 "grf.png", "convergence_feet.png", "convergence_feet_loop.png",
+                 "convergence_weights.png", "convergence_weights_loop.png",
+                 "convergence_weights_case3.png", "opensim"):
+        assert (run / name).exists(), name
+    for c in "123":
+        for kind in ("kinematics", "torques", "grf"):
+            assert (run / f"case{c}_{kind}.sto").is_file()
+    s = json.loads((run / "summary.json").read_text())
+    g, p = BUDGETS["gaitfd.calibrate.feet"]
+    assert s["feet"]["evaluations"] == g * p and s["feet"]["seed"] == 3
+    assert s["feet_loop"]["evaluations"] == 2 * 4
+    assert s["weights_loop"]["evaluations"] == 2 * 4
+    assert s["weights_case3"]["generations"] == CASE3_GENERATIONS
+    assert s["settings"]["case3_weights"].startswith("tuned")
+    assert all(s["cases"][c]["completed"] for c in "123")
+
+
+def test_the_files_run_wrote_reproduce_its_cases(run, tmp_path):
+    again = tmp_path / "S"
+    code = main(["simulate", "--out", str(again), "--quiet", "--feet", str(run / "feet.toml"),
+                 "--weights", str(run / "weights.toml"),
+                 "--case3-weights", str(run / "weights_case3.toml")])
+    assert code == 0
+    a = json.loads((run / "summary.json").read_text())["cases"]
+    b = json.loads((again / "summary.json").read_text())["cases"]
+    for c in "123":
+        assert b[c]["rmse_m"] == pytest.approx(a[c]["rmse_m"], rel=1e-9, abs=1e-12)
+        assert b[c]["vertical_force_rmse_percent_bw"] == pytest.approx(
+            a[c]["vertical_force_rmse_percent_bw"], rel=1e-9)
+        x, y = read_sto(run / f"case{c}_grf.sto"), read_sto(again / f"case{c}_grf.sto")
+        assert abs(x.column("l_fy") - y.column("l_fy")).max() < 1e-6
