@@ -429,3 +429,63 @@ def test_marker_labels_with_other_separators_take_the_maps_spelling():
     raj = {(k.replace(".", "_") if k.startswith("R.") else k.replace(".", "")): v for k, v in rajagopal_markers().items()}
     data = md(raj, name="walk.c3d")
     assert choose_marker_map(data, data)[0].name == "rajagopal"
+
+
+def davis_markers(heel=True, centres=True):
+    """The Davis protocol as BTS systems label it: lower-case names with spaces, thigh and shank
+    wands, the fifth metatarsal head, the heel in the static trial only, C7 and the acromia, and
+    the joint centres the lab's software writes."""
+    out = {"sacrum": [-0.08, 1.03, 0.0], "c7": list(PIG_MID["C7"])}
+    for s, sgn in (("r", 1), ("l", -1)):
+        pts = {"asis": (0.10, 1.00, 0.12), "thigh": (0.02, 0.75, 0.15), "bar 1": (0.02, 0.75, 0.20),
+               "knee 1": (0.05, 0.52, 0.14), "bar 2": (0.05, 0.30, 0.18), "mall": (0.03, 0.08, 0.11),
+               "met": (0.13, 0.03, 0.12), "should": (0.0, 1.45, 0.19)}
+        if heel:
+            pts["heel"] = (-0.03, 0.04, 0.09)
+        if centres:
+            pts.update({"hip": (0.05, 0.92, 0.085), "knee": (0.05, 0.52, 0.09), "ankle": (0.03, 0.08, 0.08)})
+        out.update({f"{s} {k}": [x, y, sgn * z] for k, (x, y, z) in pts.items()})
+    return out
+
+
+@pytest.mark.parametrize("centres", [True, False])
+def test_davis_map_builds_from_a_static_with_heels_and_a_walk_without(centres):
+    """With the lab's joint centres the walk needs no heel marker; without them it does."""
+    static = md(davis_markers(centres=centres), name="static.c3d")
+    walk = md(davis_markers(heel=not centres, centres=centres), name="walk.c3d")
+    mmap, note = choose_marker_map(static, walk)
+    assert mmap.name == "davis" and "marker map: davis" in note
+    mmap, _ = resolve_marker_map(mmap, static, walk)
+    assert mmap.landmarks["r_hip"].static == ({"mid": ["r hip"]} if centres else
+                                              {"method": "harrington", "side": "r", "asis": ["r asis", "l asis"],
+                                               "sacral": ["sacrum"]})
+    assert mmap.landmarks["r_knee"].static["mid"] == (["r knee"] if centres else ["r knee 1"])
+    assert mmap.landmarks["l_heel"].clusters == ((("l mall", "l met", "l ankle"),) if centres else (("l heel",),))
+    assert missing_segments(mmap) == ["head", "r_upper_arm", "r_forearm", "l_upper_arm", "l_forearm"]
+    model, geom = build_subject_model(mmap, static, 70.0, height_m=1.75)
+    assert 0.38 < geom.thigh < 0.50 and 0.40 < geom.shank < 0.48
+    # the fifth metatarsal head moved 3 cm on along the heel → "r met" line
+    assert geom.toe[0] - geom.heel[0] == pytest.approx(0.16 + 0.03 * 0.16 / np.hypot(0.16, 0.03), abs=1e-3)
+    assert 0.40 < geom.neck[1] < 0.55
+
+
+def test_davis_heel_rides_on_the_foot_markers_through_the_walk():
+    """No heel marker in the walk: the static heel follows the malleolus, fifth metatarsal head and
+    ankle centre as the foot plantarflexes about the ankle's flexion axis."""
+    static = md(davis_markers(), name="static.c3d")
+    base = davis_markers(heel=False)
+    ankle = np.array(base["r ankle"])
+    frames = []
+    for a in np.linspace(0.0, 0.5, 6):          # rad, about the ankle's medio-lateral axis
+        R = np.array([[np.cos(a), np.sin(a), 0], [-np.sin(a), np.cos(a), 0], [0, 0, 1]])
+        f = dict(base)
+        for k in ("r mall", "r met"):
+            f[k] = list(ankle + R @ (np.array(base[k]) - ankle))
+        frames.append(f)
+    walk = md({k: np.array([f[k] for f in frames]) for k in base}, name="walk.c3d")
+    mmap, _ = resolve_marker_map(load_marker_map("davis"), static, walk)
+    lm = motion_landmarks(mmap, static, walk)
+    heel0 = np.array(davis_markers()["r heel"])
+    for i, a in enumerate(np.linspace(0.0, 0.5, 6)):
+        R = np.array([[np.cos(a), np.sin(a), 0], [-np.sin(a), np.cos(a), 0], [0, 0, 1]])
+        np.testing.assert_allclose(lm["r_heel"][i], ankle + R @ (heel0 - ankle), atol=1e-9)
