@@ -1,5 +1,6 @@
-"""gaitfd run end to end on the shipped trial, every stage on a small budget: what it writes, the
-budgets it reports, and that its calibration files reproduce its cases through gaitfd simulate."""
+"""gaitfd run end to end on the shipped trial, every stage on a small budget (--budget): what it
+writes, the budgets it reports, and that its calibration files reproduce its cases through gaitfd
+simulate."""
 
 from __future__ import annotations
 
@@ -10,24 +11,14 @@ import pytest
 from gaitfd.cli import main
 from gaitfd.io.sto import read_sto
 
-# (module, generations, popsize): each optimiser's budget, cut down from minutes to seconds
-BUDGETS = {"gaitfd.calibrate.feet": (3, 8), "gaitfd.calibrate.weights": (2, 4),
-           "gaitfd.calibrate.feet_loop": (2, 4), "gaitfd.calibrate.weights_loop": (2, 4)}
-CASE3_GENERATIONS = 2
+BUDGET = 0.05   # every optimiser's generations × this: 2 each (the GA's 100 → 5); seconds, not minutes
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    mp = pytest.MonkeyPatch()
-    for module, (gens, pop) in BUDGETS.items():
-        mp.setattr(f"{module}.GENERATIONS", gens)
-        mp.setattr(f"{module}.POPSIZE", pop)
-    mp.setattr("gaitfd.calibrate.weights.GENERATIONS_CASE3", CASE3_GENERATIONS)
     out = tmp_path_factory.mktemp("run") / "R"
-    try:
-        code = main(["run", "--out", str(out), "--quiet", "--workers", "1", "--seed", "3"])
-    finally:
-        mp.undo()
+    code = main(["run", "--out", str(out), "--quiet", "--workers", "1", "--seed", "3",
+                 "--budget", str(BUDGET)])
     assert code == 0
     return out
 
@@ -42,11 +33,11 @@ def test_run_writes_every_stage_with_the_budget_it_was_given(run):
         for kind in ("kinematics", "torques", "grf"):
             assert (run / f"case{c}_{kind}.sto").is_file()
     s = json.loads((run / "summary.json").read_text())
-    g, p = BUDGETS["gaitfd.calibrate.feet"]
-    assert s["feet"]["evaluations"] == g * p and s["feet"]["seed"] == 3
-    assert s["feet_loop"]["evaluations"] == 2 * 4
-    assert s["weights_loop"]["evaluations"] == 2 * 4
-    assert s["weights_case3"]["generations"] == CASE3_GENERATIONS
+    assert (s["feet"]["generations"], s["feet"]["popsize"], s["feet"]["seed"]) == (5, 100, 3)
+    for stage in ("weights", "feet_loop", "weights_loop", "weights_case3"):
+        assert s[stage]["generations"] == 2, stage
+    assert s["feet_loop"]["evaluations"] == 2 * s["feet_loop"]["popsize"]
+    assert s["settings"]["budget"] == BUDGET
     assert s["settings"]["case3_weights"].startswith("tuned")
     assert all(s["cases"][c]["completed"] for c in "123")
 

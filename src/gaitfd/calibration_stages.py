@@ -19,6 +19,14 @@ WEIGHTS_LOOP_CHECKPOINT = "refine_weights_loop.checkpoint.npz"
 WEIGHTS_CHECKPOINT = "tune_weights.checkpoint.npz"
 
 
+def generations(args, default: int) -> int:
+    """An optimiser's generations: --generations when given, else its default budget × --budget
+    (``gaitfd run``; at least 2)."""
+    if getattr(args, "generations", None):
+        return args.generations
+    return max(2, round(default * getattr(args, "budget", 1.0)))
+
+
 def _progress_logging(rep) -> None:
     """Optimiser progress lines (logger gaitfd.calibrate) go to the terminal unless quiet."""
     log = logging.getLogger("gaitfd.calibrate")
@@ -60,7 +68,7 @@ def calibrate_feet_stage(args, rep, out: Path, subject, inv, summary: dict):
     from .contact.foot import FRICTION_LAWS, ContactParams
 
     _progress_logging(rep)
-    gens = args.generations or GENERATIONS
+    gens = generations(args, GENERATIONS)
     pop = args.popsize or POPSIZE
     rep.info(f"calibrating feet: GA (pymoo), {gens} generations × {pop}, seed {args.seed}, "
              f"{args.friction} friction")
@@ -91,7 +99,7 @@ def tune_weights_stage(args, rep, out: Path, subject, inv, feet, summary: dict):
     from .simulate import build_reference
 
     _progress_logging(rep)
-    gens = args.generations or GENERATIONS
+    gens = generations(args, GENERATIONS)
     pop = args.popsize or POPSIZE
     wins = tuning_windows(subject)
     refs = [build_reference(subject, inv, w, 1e-3) for w in wins]
@@ -146,10 +154,11 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
 
     _progress_logging(rep)
     wins = tuning_windows(subject)
-    rep.info(f"calibrating feet in the loop: CMA-ES (pycma), {GENERATIONS} generations × {POPSIZE}, seed "
+    gens = generations(args, GENERATIONS)
+    rep.info(f"calibrating feet in the loop: CMA-ES (pycma), {gens} generations × {POPSIZE}, seed "
              f"{args.seed}, simulated case 2 against the plates on " + ", ".join(f"{a:.3f}–{b:.3f} s" for a, b in wins))
     obj = loop_objective(subject, inv, feet, weights, wins)
-    cal = calibrate_feet_loop(obj, GENERATIONS, POPSIZE, seed=args.seed, workers=args.workers,
+    cal = calibrate_feet_loop(obj, gens, POPSIZE, seed=args.seed, workers=args.workers,
                               scheduler=args.scheduler,
                               checkpoint=out / FEET_LOOP_CHECKPOINT, resume=args.resume,
                               progress=rep.tty and not rep.quiet)
@@ -180,11 +189,12 @@ def loop_weights_stage(args, rep, out: Path, subject, inv, feet, weights, summar
     from .control.weights import write_weights_toml
 
     _progress_logging(rep)
-    rep.info(f"refining case-2 weights in the loop: CMA-ES (pycma), {GENERATIONS} generations × {POPSIZE}, "
+    gens = generations(args, GENERATIONS)
+    rep.info(f"refining case-2 weights in the loop: CMA-ES (pycma), {gens} generations × {POPSIZE}, "
              f"seed {args.seed}, the in-loop objective with the calibrated feet")
     wins = tuning_windows(subject)
     obj = LoopWeightsObjective(loop_objective(subject, inv, feet, weights, wins, replay=False), feet)
-    tw = refine_weights_loop(obj, weights, GENERATIONS, POPSIZE, seed=args.seed, workers=args.workers,
+    tw = refine_weights_loop(obj, weights, gens, POPSIZE, seed=args.seed, workers=args.workers,
                              scheduler=args.scheduler,
                              checkpoint=out / WEIGHTS_LOOP_CHECKPOINT, resume=args.resume,
                              progress=rep.tty and not rep.quiet)

@@ -21,11 +21,12 @@ def tune_case3_stage(args, rep, out: Path, subject, inv, feet, weights2, windows
     from .analysis.metrics import point_rmse
     from .calibrate.weights import (GENERATIONS_CASE3, POPSIZE, Case3Objective, normal_grf_rmse,
                                     tune_case3_weights, write_case3_weights_result)
+    from .calibration_stages import generations
     from .control.weights import REACTION_ROWS
     from .simulate import N_GRF, build_reference, derive_grf_weights, simulate_case
 
     model = subject.model
-    gens = args.generations or GENERATIONS_CASE3
+    gens = generations(args, GENERATIONS_CASE3)
     pop = args.popsize or POPSIZE
     refs = [build_reference(subject, inv, w, 1e-3) for w in windows]
     measured = [_measured_normal(inv, r) for r in refs]

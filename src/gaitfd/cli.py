@@ -8,6 +8,7 @@ answering: the line says how to --resume); 130 interrupted; 1 anything else (a b
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import signal
 import sys
@@ -71,16 +72,18 @@ def _sim_args(p, files=True):
                        help=f"a case has lost the motion (stops, exit 3) with its {what}; default {default:g}, 'none': off")
 
 
-def _limit(text: str):
-    if text.strip().lower() == "none":
-        return None
+def _positive_float(text: str, also: str = "") -> float:
     try:
         v = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: give a number > 0 or 'none'") from None
-    if not (v > 0 and v < float("inf")):
-        raise argparse.ArgumentTypeError(f"{text!r}: give a number > 0 or 'none'")
+        v = math.nan
+    if not (v > 0 and v < math.inf):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a number > 0{also}")
     return v
+
+
+def _limit(text: str):
+    return None if text.strip().lower() == "none" else _positive_float(text, " or 'none'")
 
 
 def _grf_weights(text: str):
@@ -112,6 +115,7 @@ def _int_at_least(minimum: int):
 
 
 _positive_int = _int_at_least(1)
+
 _seed = _int_at_least(0)
 
 
@@ -170,6 +174,9 @@ def build_parser() -> argparse.ArgumentParser:
     _trial_arg(p)
     _common(p)
     _opt_args(p, budgets=False)
+    p.add_argument("--budget", type=_positive_float, default=1.0, metavar="X",
+                   help="every calibration's generations × X (at least 2 each; default 1): below 1 a "
+                        "quicker, less converged run, e.g. 0.25 for a first look")
     _sim_args(p, files=False)
     _feet_method(p)
 

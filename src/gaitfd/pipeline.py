@@ -125,7 +125,8 @@ def cmd_run(args, rep) -> int:
         from .case3_tuning import tune_case3_stage
 
         weights3 = tune_case3_stage(args, rep, out, subject, inv, feet, weights, tuning_windows(subject), extra)
-    settings = {"cases": args.cases, "step_ms": args.step_ms, "seed": args.seed, "workers": args.workers,
+    settings = {"cases": args.cases, "step_ms": args.step_ms, "seed": args.seed, "budget": args.budget,
+                "workers": args.workers,
                 "case3_grf_weights": list(args.case3_grf_weights or ()) or "derived",
                 "case1_outputs": args.case1_outputs,
                 "scheduler": args.scheduler,
