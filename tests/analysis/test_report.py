@@ -199,3 +199,14 @@ def test_the_weights_the_cases_ran_with_are_the_refined_ones_when_refined(tmp_pa
     row = re.search(r"Right knee\s+(\S+)\s+(\S+)", text)
     assert row and row.groups() == ("15.1", "12.4")             # tuned, then refined (used)
     assert "refined in the loop (used)" in text and "6.89" in text and "5.50" in text and "19.0 s" in text
+
+
+def test_a_reduced_calibration_budget_is_warned_about(tmp_path):
+    s = json.loads(json.dumps(SUMMARY))
+    s["settings"] = {"budget": 0.25, "seed": 0}
+    text = _visible(_html(write_report(tmp_path / "r.html", "t", s, [])))
+    assert "Calibrated on 0.25 × the default budget" in text
+    assert re.search(r"Calibration budget \(× the default generations\)\s+0\.250", text)
+    s["settings"]["budget"] = 1.0
+    (tmp_path / "r.html").unlink()
+    assert "default budget" not in _visible(_html(write_report(tmp_path / "r.html", "t", s, [])))

@@ -193,6 +193,9 @@ def _warnings(summary: Mapping, cases: Mapping) -> str:
         items.append("No calibrated feet: the default soles were used (run gaitfd calibrate-feet).")
     if s.get("weights") == "uniform":
         items.append("No case-2 weights: uniform weights were used (run gaitfd tune-weights).")
+    if (s.get("budget") or 1.0) < 1.0:
+        items.append(f"Calibrated on {s['budget']:g} × the default budget (gaitfd run --budget): "
+                     "quicker and less converged than a full run.")
     ct = summary.get("contact_timing") or {}
     if ct and not ct.get("holds", True):
         items.append("Along the captured motion the model's feet do not meet the ground when the plates say: "

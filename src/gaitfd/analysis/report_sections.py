@@ -196,7 +196,8 @@ def calibration_sections(figs: dict, summary: Mapping, pair) -> str:
 _SETTINGS = {"cases": "Cases", "step_ms": "Integration step (ms)", "feet": "Feet", "weights": "Case-2 weights",
              "case3_grf_weights": "Case-3 reaction-row weights (normal, tangential, moment)",
              "gains": "Controller gains", "seed": "Seed", "workers": "Worker processes",
-             "scheduler": "Dask scheduler", "trial_file": "Trial file"}
+             "scheduler": "Dask scheduler", "trial_file": "Trial file",
+             "budget": "Calibration budget (× the default generations)"}
 
 
 def _setting(key: str, v) -> str:
