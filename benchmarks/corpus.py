@@ -122,11 +122,13 @@ def _timing(ms, holds) -> str:
 
 def run_trial(name: str, trial: Path | None, out_root: Path, args, key: str | None = None) -> dict:
     """`gaitfd run` of one trial file (None: the shipped trial) into OUT/<key> (default: the name's
-    first word), its log beside it; returns its table row. ``args``: cases, seed, friction (or None)."""
+    first word), its log beside it; returns its table row. ``args``: cases, seed, friction (or None),
+    budget (optional)."""
     out = out_root / (key or name.split(" ")[0])
     cmd = [str(Path(sys.executable).parent / "gaitfd"), "run", *([str(trial)] if trial else []),
            "--out", str(out), "--force", "--cases", args.cases, "--quiet", "--seed", str(args.seed),
-           *(["--friction", args.friction] if args.friction else [])]
+           *(["--friction", args.friction] if args.friction else []),
+           *(["--budget", str(args.budget)] if getattr(args, "budget", None) else [])]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     wall = time.perf_counter() - t0
@@ -144,6 +146,8 @@ def main(argv=None) -> int:
                     help="passed to `gaitfd run` (default: its own)")
     ap.add_argument("--seed", type=int, default=0, help="passed to `gaitfd run`")
     ap.add_argument("--extra", action="store_true", help="the trials of benchmarks/extra/ instead")
+    ap.add_argument("--budget", type=float, default=None,
+                    help="passed to `gaitfd run` (e.g. 0.25 to screen a change quickly; default: its own)")
     args = ap.parse_args(argv)
     out_root = Path(args.out)
     out_root.mkdir(parents=True, exist_ok=True)
