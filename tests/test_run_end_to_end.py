@@ -56,3 +56,15 @@ def test_the_files_run_wrote_reproduce_its_cases(run, tmp_path):
             a[c]["vertical_force_rmse_percent_bw"], rel=1e-9)
         x, y = read_sto(run / f"case{c}_grf.sto"), read_sto(again / f"case{c}_grf.sto")
         assert abs(x.column("l_fy") - y.column("l_fy")).max() < 1e-6
+
+
+def test_the_budget_scales_each_default_and_generations_is_the_first_stages_own():
+    from argparse import Namespace
+
+    from gaitfd.calibration_stages import budgeted, generations
+
+    run = Namespace(generations=None, budget=0.25)
+    assert (generations(run, 100), budgeted(run, 45), budgeted(run, 20)) == (25, 11, 5)
+    assert budgeted(Namespace(budget=0.01), 45) == 2
+    feet = Namespace(generations=7)                  # calibrate-feet --generations 7: no --budget
+    assert generations(feet, 100) == 7 and budgeted(feet, 45) == 45   # the in-loop stage keeps its own

@@ -19,12 +19,14 @@ WEIGHTS_LOOP_CHECKPOINT = "refine_weights_loop.checkpoint.npz"
 WEIGHTS_CHECKPOINT = "tune_weights.checkpoint.npz"
 
 
-def generations(args, default: int) -> int:
-    """An optimiser's generations: --generations when given, else its default budget × --budget
-    (``gaitfd run``; at least 2)."""
-    if getattr(args, "generations", None):
-        return args.generations
+def budgeted(args, default: int) -> int:
+    """An optimiser's default generations × --budget (``gaitfd run``; at least 2)."""
     return max(2, round(default * getattr(args, "budget", 1.0)))
+
+
+def generations(args, default: int) -> int:
+    """--generations when given, else ``budgeted``."""
+    return getattr(args, "generations", None) or budgeted(args, default)
 
 
 def _progress_logging(rep) -> None:
@@ -154,7 +156,7 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
 
     _progress_logging(rep)
     wins = tuning_windows(subject)
-    gens = generations(args, GENERATIONS)
+    gens = budgeted(args, GENERATIONS)     # --generations is the first stage's
     rep.info(f"calibrating feet in the loop: CMA-ES (pycma), {gens} generations × {POPSIZE}, seed "
              f"{args.seed}, simulated case 2 against the plates on " + ", ".join(f"{a:.3f}–{b:.3f} s" for a, b in wins))
     obj = loop_objective(subject, inv, feet, weights, wins)
@@ -189,7 +191,7 @@ def loop_weights_stage(args, rep, out: Path, subject, inv, feet, weights, summar
     from .control.weights import write_weights_toml
 
     _progress_logging(rep)
-    gens = generations(args, GENERATIONS)
+    gens = budgeted(args, GENERATIONS)     # --generations is the first stage's
     rep.info(f"refining case-2 weights in the loop: CMA-ES (pycma), {gens} generations × {POPSIZE}, "
              f"seed {args.seed}, the in-loop objective with the calibrated feet")
     wins = tuning_windows(subject)
