@@ -115,7 +115,6 @@ def _int_at_least(minimum: int):
 
 
 _positive_int = _int_at_least(1)
-
 _seed = _int_at_least(0)
 
 

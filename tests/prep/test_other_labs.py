@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import FootWrench, ForceData, MarkerData
-from gaitfd.io.data import turned_markers
+from gaitfd.io.data import FootWrench, ForceData, MarkerData, turned_markers
 from gaitfd.prep.heading import find_heading
 from gaitfd.prep.plates import assign_plates
 from gaitfd.prep.static_pose import foot_flat_frame
