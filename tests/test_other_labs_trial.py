@@ -212,3 +212,29 @@ def test_split_belt_treadmill_c3d_reads_as_the_original(split_belt):
         np.testing.assert_allclose(got[:, :2], ref[:, :2], atol=1e-3)
         # the .mot's horizontal free torques (≤ 7 N·m) go into a plate's centre of pressure
         np.testing.assert_allclose(got[:, 3] + got[:, 2] * got[:, 1], ref[:, 3] + ref[:, 2] * ref[:, 1], atol=1e-3)
+
+
+def test_no_window_names_the_marker_gaps_that_cropped_the_walk(tmp_path):
+    """Markers the map uses missing for most of the walk leave too short a stretch for any
+    window: the error says so, not only that no step is measured."""
+    from dataclasses import replace
+
+    from gaitfd.errors import UserError
+
+    walk = read_trc(DATA / "subject01_walk.trc")
+    xyz = walk.xyz.copy()
+    for m in ("R.Heel", "R.Toe.Tip"):  # with both gone, their foot cluster cannot rebuild them
+        xyz[(walk.time > 0.25) & (walk.time < 2.3), walk.names.index(m)] = np.nan
+    _write_trc(tmp_path / "walk.trc", replace(walk, xyz=xyz), np.eye(3))
+    shutil.copy(DATA / "subject01_static.trc", tmp_path / "static.trc")
+    _write_forces(tmp_path, np.eye(3))
+    (tmp_path / "trial.toml").write_text('name = "gaps"\nmass_kg = 72.6\n[markers]\nfile = "walk.trc"\n'
+                                         'static = "static.trc"\n[forces]\nfile = "grf.mot"\n'
+                                         'external_loads = "grf.xml"\n')
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        trial = load_trial(load_trial_spec(tmp_path / "trial.toml"))
+        with pytest.raises(UserError, match=r"no measured stance lasts 0.3 s.*; walk.trc: markers the map uses "
+                                            r"have gaps too long to fill: R.Heel \(122 frames in 0.267–2.283 s\).*"
+                                            r"t = 0.000–0.250 s"):
+            check_inputs(trial)

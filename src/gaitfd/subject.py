@@ -244,7 +244,9 @@ def check_inputs(trial: Trial) -> CheckedInputs:
         inputs["heading"]["motion"]["vertical_axis"] = "z"
     markers, gap_notes = fill_from_clusters(mmap, markers, complete_span(mmap, markers))
     notes.extend(gap_notes)
+    n_notes = len(notes)
     markers, marker_span = used_span(mmap, markers, notes)
+    span_note = notes[n_notes] if len(notes) > n_notes else ""
     if static is None:
         feet = _foot_marker_names(mmap)
         left = {m for n, lm in mmap.landmarks.items() if n in ("l_ankle", "l_heel", "l_toe")
@@ -273,16 +275,21 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     # the rear foot stands still in mid-stance (the toe tip rolls with the shoe)
     foot_x = {f: np.column_stack([p[k][:, 0] for k in ("heel", "ankle") if k in p]) for f, p in points.items()}
     forces = prepare_forces(raw_forces, markers, speed, foot_x=foot_x)
-    window, choice, auto = _window(trial, forces, markers, marker_span, points)
-    inputs["window"] = {"start_s": window[0], "end_s": window[1],
-                        "reason": choice.reason if auto else "given in the trial file"}
-    if choice is not None:
-        inputs["window"]["heel_strikes_s"] = choice.heel_strikes
-        inputs["window"]["longest_measured_s"] = list(choice.longest) if choice.longest else None
-        if choice.warning and auto:
-            notes.append(choice.warning)
-    inputs["mass_check"] = mass_check(spec, forces, window, notes,
-                                      whole_steps=choice.longest if choice is not None else None)
+    try:  # a crop of the markers is often why no window or no whole step is found: say so
+        window, choice, auto = _window(trial, forces, markers, marker_span, points)
+        inputs["window"] = {"start_s": window[0], "end_s": window[1],
+                            "reason": choice.reason if auto else "given in the trial file"}
+        if choice is not None:
+            inputs["window"]["heel_strikes_s"] = choice.heel_strikes
+            inputs["window"]["longest_measured_s"] = list(choice.longest) if choice.longest else None
+            if choice.warning and auto:
+                notes.append(choice.warning)
+        inputs["mass_check"] = mass_check(spec, forces, window, notes,
+                                          whole_steps=choice.longest if choice is not None else None)
+    except UserError as e:
+        if not span_note:
+            raise
+        raise UserError(e.where, f"{e.what}; {span_note}", e.hint) from None
     inputs["ground_y_m"] = forces.ground_y_m
     h = inputs["heading"]
     info.insert(0, "walking direction: " + "; ".join(

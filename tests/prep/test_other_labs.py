@@ -157,6 +157,23 @@ def test_window_does_not_start_while_the_trailing_foot_pushes_off_the_plates():
     assert (w.start_s, w.end_s) == pytest.approx((1.09, 2.05)) and not w.warning
 
 
+def test_a_kinematic_contact_ending_a_frame_after_its_plates_toe_off_is_measured():
+    t = np.arange(0, 4.0, 1 / 60)
+    # 60 Hz markers, two plates and one step (the Padova walks of MOtoNMS): the right foot on
+    # plate 0 2.432-3.117 s with its kinematic contact to 3.133 s, a frame past the plate's
+    # toe-off; the left on plate 1 from 3.017 s; the right lands again off the plates at 3.583 s
+    down = {"r": ((t >= 2.417) & (t <= 3.134)) | (t >= 3.583), "l": (t <= 2.55) | ((t >= 2.983) & (t <= 3.734))}
+    loaded = {"r": (t >= 2.432) & (t <= 3.117), "l": (t >= 3.033) & (t <= 3.717)}
+    hs = {"r": (2.432,), "l": (3.017,)}
+    w = choose_window(t, down, loaded, np.ones(t.size, bool), hs, 2.13, 3.9)
+    assert (w.start_s, w.end_s) == pytest.approx((3.017, 3.583), abs=0.01)
+    # the same right stance whose plate stops reading 50 ms before its kinematic end stepped off
+    # the plate: its push-off is unmeasured, and only the left single stance is left
+    loaded["r"] = (t >= 2.432) & (t <= 3.083)
+    w = choose_window(t, down, loaded, np.ones(t.size, bool), hs, 2.13, 3.9)
+    assert "not from heel strike to heel strike" in w.warning and w.start_s > 3.134
+
+
 def test_a_heel_marker_down_early_does_not_unmeasure_its_plates_stance():
     t = np.arange(0, 3.0, 0.01)
     hs = {"r": [0.1, 1.2, 2.3], "l": [0.65, 1.75]}

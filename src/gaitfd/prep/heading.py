@@ -21,6 +21,7 @@ The rotation R (3, 3) maps a vector of the file to gaitfd's frame: new = R @ old
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -46,7 +47,8 @@ def _mean_of(md: MarkerData, names: Sequence[str]) -> np.ndarray:
     idx = [md.names.index(n) for n in names if n in md.names]
     if not idx:
         return np.full((len(md.time), 3), np.nan)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # frames where none of them is captured: NaN
         return np.nanmean(md.xyz[:, idx, :], axis=1) if len(idx) > 1 else md.xyz[:, idx[0], :]
 
 

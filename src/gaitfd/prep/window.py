@@ -12,7 +12,9 @@ the plate's toe-off. So a stance whose plate loads within ``STRIKE_S`` of its ki
 measured from there, and a stance off the plates counts as unmeasured until ``PUSH_OFF_S`` after
 its kinematic end: with a 50 ms allowance instead, a window started at a heel strike 50 ms before
 the other foot, on no plate, left the ground by its kinematics; the plates weighed that subject
-12 % light and inverse dynamics left a base residual of 28 % BW.
+12 % light and inverse dynamics left a base residual of 28 % BW. A stance is off the plates when
+no plate reads it up to ``end_edge_s`` and one marker frame before its kinematic end (at 60 Hz a
+kinematic contact can end a frame after its plate's toe-off).
 
 The window is the first complete gait cycle of either foot (heel strike → the same foot's next heel
 strike, with a toe-off between) that is measured throughout; heel strikes are the plates' where a
@@ -108,9 +110,13 @@ def choose_window(time: np.ndarray, down: dict[str, np.ndarray], loaded: dict[st
     markers and forces exist."""
     outside = ~known | (time < t_lo) | (time > t_hi)
     bad = outside.copy()
+    dt = float(np.median(np.diff(time))) if time.size > 1 else 0.01
     for f in FEET:
         for a, b in true_runs(down[f]):
-            end = time[b - 1] + (PUSH_OFF_S if not loaded[f][b - 1] else -end_edge_s)
+            # a plate that read the stance until a frame before its kinematic end saw its toe-off
+            seen = np.flatnonzero(loaded[f][a:b])
+            off_plate = not seen.size or time[b - 1] - time[a + seen[-1]] > end_edge_s + dt
+            end = time[b - 1] + (PUSH_OFF_S if off_plate else -end_edge_s)
             first = np.flatnonzero(loaded[f][a:b] & (time[a:b] <= time[a] + STRIKE_S))
             start = max(time[a] + start_edge_s, time[a + first[0]] if first.size else -np.inf)
             core = (time >= start) & (time <= end)
@@ -119,7 +125,6 @@ def choose_window(time: np.ndarray, down: dict[str, np.ndarray], loaded: dict[st
     # stands on ends the forces there); the window then ends at t_hi
     hs = {f: [min(h, t_hi) for h in _heel_strikes(time, down[f], force_hs.get(f, ()))
               if t_lo <= h <= t_hi + end_slack_s] for f in FEET}
-    dt = float(np.median(np.diff(time))) if time.size > 1 else 0.01
 
     def measured(a: float, b: float) -> bool:
         return not bad[(time >= a) & (time <= b - dt)].any()
