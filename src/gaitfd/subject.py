@@ -275,7 +275,11 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     # the rear foot stands still in mid-stance (the toe tip rolls with the shoe)
     foot_x = {f: np.column_stack([p[k][:, 0] for k in ("heel", "ankle") if k in p]) for f, p in points.items()}
     forces = prepare_forces(raw_forces, markers, speed, foot_x=foot_x)
-    try:  # a crop of the markers is often why no window or no whole step is found: say so
+    # a crop of the markers is often why no window or no whole step is found: say so (a window
+    # given in the trial file outside the span is told the span by its own error)
+    if spec.window_start_s is not None and spec.window_end_s is not None:
+        span_note = ""
+    try:
         window, choice, auto = _window(trial, forces, markers, marker_span, points)
         inputs["window"] = {"start_s": window[0], "end_s": window[1],
                             "reason": choice.reason if auto else "given in the trial file"}
