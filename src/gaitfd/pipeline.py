@@ -36,6 +36,9 @@ def subject_stage(rep, trial, checked):
         subject = prepare_subject(trial, checked)
     for f, e in subject.sole_ends.items():
         rep.info(f"  {'right' if f == 'r' else 'left'} foot, from the walk: {e.describe()}")
+    toes = subject.inputs.get("toes", {})
+    if toes.get("toes") is False:
+        rep.info(f"  no toes: {toes['why']}")
     return subject
 
 

@@ -208,3 +208,4 @@ def test_no_toe_when_the_sole_already_reaches_the_toe_off():
     t, z, fy = synthetic_walk(0.3, 0.002, None)
     toes, report = toes_from_walk(MODEL, t, z, fy)
     assert toes == {} and report["toes"] is False
+    assert report["why"].startswith("the sole's end is 2.0 mm above the ground")

@@ -121,8 +121,9 @@ def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndar
                            for s, r in events.items()}}
     if not lifts or float(np.median(lifts)) < MIN_LIFT_M:
         report["toes"] = False
-        report["why"] = (f"the sole's end is within {1000 * MIN_LIFT_M:.0f} mm of the ground at the "
-                         "measured toe-offs" if lifts else "no measured push-off")
+        report["why"] = (f"the sole's end is {1000 * float(np.median(lifts)):.1f} mm above the ground at the "
+                         f"measured toe-offs (median), under the {1000 * MIN_LIFT_M:.0f} mm that asks for a toe"
+                         if lifts else "no measured push-off")
         return {}, report
     toes, ratios = {}, {}
     for side in ("r", "l"):
