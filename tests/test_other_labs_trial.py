@@ -7,10 +7,12 @@ from __future__ import annotations
 
 import shutil
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from gaitfd.errors import UserError
 from gaitfd.io.sto import read_sto, write_sto
 from gaitfd.io.trc import read_trc
 from gaitfd.io.trial import default_trial_path, load_trial, load_trial_spec
@@ -119,8 +121,6 @@ def z_up(tmp_path_factory):
 
 
 def test_z_up_trial_reads_as_the_original(z_up):
-    from gaitfd.errors import UserError
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         orig = check_inputs(load_trial(load_trial_spec(default_trial_path())))
@@ -217,10 +217,6 @@ def test_split_belt_treadmill_c3d_reads_as_the_original(split_belt):
 def test_no_window_names_the_marker_gaps_that_cropped_the_walk(tmp_path):
     """Markers the map uses missing for most of the walk leave too short a stretch for any
     window: the error says so, not only that no step is measured."""
-    from dataclasses import replace
-
-    from gaitfd.errors import UserError
-
     walk = read_trc(DATA / "subject01_walk.trc")
     xyz = walk.xyz.copy()
     for m in ("R.Heel", "R.Toe.Tip"):  # with both gone, their foot cluster cannot rebuild them

@@ -246,7 +246,10 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     notes.extend(gap_notes)
     n_notes = len(notes)
     markers, marker_span = used_span(mmap, markers, notes)
-    span_note = notes[n_notes] if len(notes) > n_notes else ""
+    # a crop of the markers is often why no window or no whole step is found: the error says so
+    # (a window given in the trial file outside the span is told the span by its own error)
+    given = spec.window_start_s is not None and spec.window_end_s is not None
+    span_note = notes[-1] if len(notes) > n_notes and not given else ""
     if static is None:
         feet = _foot_marker_names(mmap)
         left = {m for n, lm in mmap.landmarks.items() if n in ("l_ankle", "l_heel", "l_toe")
@@ -275,10 +278,6 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     # the rear foot stands still in mid-stance (the toe tip rolls with the shoe)
     foot_x = {f: np.column_stack([p[k][:, 0] for k in ("heel", "ankle") if k in p]) for f, p in points.items()}
     forces = prepare_forces(raw_forces, markers, speed, foot_x=foot_x)
-    # a crop of the markers is often why no window or no whole step is found: say so (a window
-    # given in the trial file outside the span is told the span by its own error)
-    if spec.window_start_s is not None and spec.window_end_s is not None:
-        span_note = ""
     try:
         window, choice, auto = _window(trial, forces, markers, marker_span, points)
         inputs["window"] = {"start_s": window[0], "end_s": window[1],

@@ -117,7 +117,7 @@ def choose_window(time: np.ndarray, down: dict[str, np.ndarray], loaded: dict[st
             seen = np.flatnonzero(loaded[f][a:b])
             off_plate = not seen.size or time[b - 1] - time[a + seen[-1]] > end_edge_s + dt
             end = time[b - 1] + (PUSH_OFF_S if off_plate else -end_edge_s)
-            first = np.flatnonzero(loaded[f][a:b] & (time[a:b] <= time[a] + STRIKE_S))
+            first = seen[time[a + seen] <= time[a] + STRIKE_S]
             start = max(time[a] + start_edge_s, time[a + first[0]] if first.size else -np.inf)
             core = (time >= start) & (time <= end)
             bad |= core & ~loaded[f]
