@@ -8,7 +8,8 @@ level, shoes compressed differently, or a foot segment whose angle differs betwe
 the walk puts them millimetres to centimetres off the ground in the walk: the model's foot then
 lands early or late and carries the wrong load. Here, per foot, the frames of the walk where the
 plate carries at least ``LOAD_BW`` body weight and the foot turns slower than ``FLAT_RADPS`` are
-foot-flat frames; in them the heel and the toe point must sit at the depth that the contact law
+foot-flat frames (at least ``MIN_FLAT_S`` of them: the slowest-turning loaded frames up to
+``FLAT_MAX_RADPS`` make up the rest); in them the heel and the toe point must sit at the depth that the contact law
 (Table 1) needs to carry the median load on a flat sole of the foot's length. Each point is moved
 along the foot's ȳ axis by its median height error there.
 
@@ -34,7 +35,8 @@ from ..model.segments import Model
 
 LOAD_BW = 0.3       # a foot-flat frame: the foot's plate carries at least this (body weights) …
 FLAT_RADPS = 0.5    # … and the foot turns slower than this (rad/s)
-MIN_FLAT_S = 0.05   # less foot-flat time than this (s): that foot is left as the static pose made it
+MIN_FLAT_S = 0.05   # at least this much foot-flat time (s): short of it, the loaded frames turning slowest …
+FLAT_MAX_RADPS = 1.0  # … up to this (rad/s) make it up; short even then, the foot is left as the static pose made it
 EVENT_BW = 0.02                       # heel strikes and toe-offs: the plate's load crosses this (as contact_timing)
 STRIKE_MIN_RAD = np.deg2rad(2.0)      # … with the sole line dorsiflexed more than this
 HEEL_MIN_DEPTH_M = 0.003              # a heel this deep at its strikes (median) needs rounding
@@ -59,6 +61,21 @@ def flat_depth(load_n: float, length_m: float, params: ContactParams = ContactPa
     return float((load_n / params.k_h) ** (1.0 / params.h) / length_m)
 
 
+def foot_flat(loaded: np.ndarray, omega: np.ndarray, n_min: int) -> np.ndarray:
+    """(n,) bool: the foot-flat frames — loaded ones turning at |omega| < FLAT_RADPS (rad/s); when
+    fewer than n_min, the n_min loaded ones turning slowest, if all under FLAT_MAX_RADPS (a foot that
+    rolls through its stance, as btk's right foot at 0.48–1 rad/s, is no less flat for it); else none."""
+    flat = loaded & (omega < FLAT_RADPS)
+    if flat.sum() >= n_min:
+        return flat
+    idx = np.flatnonzero(loaded)
+    slow = idx[np.argsort(omega[idx], kind="stable")[:n_min]]
+    out = np.zeros_like(flat)
+    if len(slow) == n_min and np.all(omega[slow] < FLAT_MAX_RADPS):
+        out[slow] = True
+    return out
+
+
 def soles_from_stance(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray],
                       params: ContactParams = ContactParams()) -> tuple[Model, dict]:
     """(model with heel and toe points moved, report {foot: {...}}). z (n, 14) the motion at time
@@ -71,10 +88,12 @@ def soles_from_stance(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[st
         ih, it = names.index(f"{f}_heel"), names.index(f"{f}_toe")
         seg = model.feet[f]
         theta = np.array([frames(model, zi)[0][seg] for zi in z])
-        flat = (fy[f] > LOAD_BW * bw) & (np.abs(np.gradient(theta, time)) < FLAT_RADPS)
-        if flat.sum() * float(np.median(np.diff(time))) < MIN_FLAT_S:
-            report[f] = {"frames": int(flat.sum()), "moved": False,
-                         "note": f"less than {MIN_FLAT_S} s foot-flat: heel and toe from the static pose"}
+        flat = foot_flat(fy[f] > LOAD_BW * bw, np.abs(np.gradient(theta, time)),
+                         math.ceil(MIN_FLAT_S / float(np.median(np.diff(time))) - 1e-9))
+        if not flat.any():
+            report[f] = {"frames": 0, "moved": False,
+                         "note": f"less than {MIN_FLAT_S} s loaded and turning under {FLAT_MAX_RADPS} rad/s: "
+                                 "heel and toe from the static pose"}
             continue
         idx = [ih, it]
         y = np.array([points_world(model, zi, model.point_seg[idx], local[idx])[:, 1] for zi in z[flat]])
