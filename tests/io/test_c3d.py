@@ -290,6 +290,30 @@ def test_kistler_plate_reads_as_the_same_wrench(c3d_file, tmp_path):
     np.testing.assert_allclose(got.feet["l"].point[loaded], to_opensim_si(cop, 1e-3)[loaded], atol=1e-6)
 
 
+def test_kistler_plate_stating_its_surface_depth_positive_reads_the_same(c3d_file, tmp_path):
+    """c3d.org's Qualisys samples state a Kistler plate's ORIGIN z (the surface depth az0) positive.
+    ezc3d then negates a and b as well, which point-mirrors the centre of pressure about the plate's
+    centre; gaitfd reads the wrench the plate recorded all the same, and says so."""
+    c = ezc3d.c3d(str(write_c3d(tmp_path / "kistler.c3d", kistler=True)))
+    origin = np.array(c["parameters"]["FORCE_PLATFORM"]["ORIGIN"]["value"], dtype=float)
+    origin[2, 1] = -origin[2, 1]                        # +40 mm: ezc3d flips it back, and a, b with it
+    c["parameters"]["FORCE_PLATFORM"]["ORIGIN"]["value"] = origin
+    c.write(str(tmp_path / "positive.c3d"))
+    feet = {"r": [0, 2], "l": 1}
+    _, ref = read_c3d(c3d_file, plate_feet=feet)
+    _, got = read_c3d(tmp_path / "positive.c3d", plate_feet=feet)
+    force, cop, _, _ = true_wrench(1)
+    loaded = force[:, 2] >= 10.0
+    np.testing.assert_allclose(got.feet["l"].force, ref.feet["l"].force, atol=1e-3)
+    np.testing.assert_allclose(got.feet["l"].point[loaded], to_opensim_si(cop, 1e-3)[loaded], atol=1e-6)
+    np.testing.assert_allclose(got.feet["l"].torque, ref.feet["l"].torque, atol=1e-5)
+    assert any("force platform 1 (Kistler, type 3)" in n for n in got.notes)
+    # ezc3d's own centre of pressure is mirrored: 5 cm or more off where the plate is loaded
+    raw = ezc3d.c3d(str(tmp_path / "positive.c3d"), extract_forceplat_data=True)["data"]["platform"][1]
+    off = np.linalg.norm(raw["center_of_pressure"].T[loaded, :2] - cop[loaded, :2], axis=1)
+    assert off.min() > 50.0
+
+
 def test_unsupported_plate_type_is_a_clear_error(c3d_file, tmp_path):
     c = ezc3d.c3d(str(c3d_file))
     c["parameters"]["FORCE_PLATFORM"]["TYPE"]["value"] = np.array([2, 6, 2])

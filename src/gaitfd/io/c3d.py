@@ -195,9 +195,25 @@ def _plate_map(plate_feet, n_plates: int, path: Path) -> dict[str, list[int]]:
     return out
 
 
-def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: float, notes: list):
+def _kistler_origin_flipped(fp: Mapping, k: int) -> bool:
+    """Whether ezc3d reads plate k's sensor offsets a, b with the wrong sign: a Kistler plate
+    (type 3) whose FORCE_PLATFORM:ORIGIN states the surface depth az0 positive (c3d.org's Qualisys
+    samples). ezc3d negates the whole ORIGIN then, as is right for the vector of types 2 and 4, but
+    a and b are distances; the plate's moments, centre of pressure and free moment come out
+    point-mirrored about the plate's centre (the forces are right)."""
+    try:
+        kind = int(np.asarray(fp["TYPE"]["value"]).reshape(-1)[k])
+        origin = np.asarray(fp["ORIGIN"]["value"], dtype=float)
+        return kind == 3 and float(origin[2, k]) > 0.0
+    except (KeyError, IndexError, ValueError):
+        return False
+
+
+def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: float, notes: list,
+                  kistler_flipped: bool = False):
     """(force, point, torque, centre, corners (4, 3)) of one plate in gaitfd's frame, SI, acting on
-    the foot."""
+    the foot. ``kistler_flipped``: ezc3d took this type-3 plate's a and b negative
+    (``_kistler_origin_flipped``); its moments are rebuilt with them positive."""
     fscale = _FORCE_UNITS.get(str(pf["unit_force"]).strip().lower())
     if fscale is None:
         raise UserError(path, f"force platform {k}: unknown force unit {pf['unit_force']!r}", "expected N")
@@ -212,9 +228,21 @@ def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: 
         point = (np.asarray(pf["center_of_pressure"], dtype=float).T * pscale) @ rot.T
     torque = (np.asarray(pf["Tz"], dtype=float).T * fscale * pscale) @ rot.T
     centre = rot @ corners.mean(axis=0)
+    moment = None
+    if kistler_flipped:
+        # ezc3d's moment about the surface centre is m_ab' + F × o with m_ab' = −m_ab (a, b negated)
+        # and o = az0 along the plate's z axis: the true one is −M' + 2 F × o
+        raw_f, raw_m = np.asarray(pf["force"], dtype=float).T, np.asarray(pf["moment"], dtype=float).T
+        o = float(np.asarray(pf["origin"], dtype=float)[2]) * _plate_normal(np.asarray(pf["corners"], dtype=float).T)
+        moment = ((2.0 * np.cross(raw_f, o) - raw_m) * fscale * pscale) @ rot.T + np.cross(centre, force)
+        point, torque = cop_on_surface(force, moment, centre, unloaded_n)
+        notes.append(f"{path.name}: force platform {k} (Kistler, type 3) states its surface depth positive in "
+                     f"FORCE_PLATFORM:ORIGIN; its sensor offsets a, b are kept positive (ezc3d negates them "
+                     f"with it, which mirrors the centre of pressure about the plate's centre)")
     baseline = unloaded_baseline(force[:, 1])
     if baseline is not None and "moment" in pf:  # not zeroed: remove the unloaded wrench, then the CoP anew
-        moment = (np.asarray(pf["moment"], dtype=float).T * fscale * pscale) @ rot.T + np.cross(centre, force)
+        if moment is None:
+            moment = (np.asarray(pf["moment"], dtype=float).T * fscale * pscale) @ rot.T + np.cross(centre, force)
         force, moment = without_unloaded_wrench(force, moment, baseline)
         point, torque = cop_on_surface(force, moment, centre, unloaded_n)
         notes.append(f"{path.name}: force platform {k} reads {baseline:.0f} N while unloaded (not zeroed): "
@@ -273,8 +301,10 @@ def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence
     if not analog_rate > 0:
         raise UserError(path, "the analog rate is not a positive number")
     notes: list[str] = []
+    fp = c3d["parameters"]["FORCE_PLATFORM"]
+    flipped = [_kistler_origin_flipped(fp, k) for k in range(len(platforms))]
     if plate_feet is None:
-        parts = [_plate_wrench(platforms[k], k, path, rot, unloaded_n, notes) for k in range(len(platforms))]
+        parts = [_plate_wrench(platforms[k], k, path, rot, unloaded_n, notes, flipped[k]) for k in range(len(platforms))]
         n = parts[0][0].shape[0]
         plates = tuple(FootWrench(force=f, point=p, torque=t) for f, p, t, *_ in parts)
         corners = tuple(c for *_, c in parts)
@@ -282,7 +312,7 @@ def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence
                            plates=plates, plate_corners=corners, vertical_axis=vertical_axis, notes=tuple(notes))
         return markers, forces
     mapping = _plate_map(plate_feet, len(platforms), path)
-    wrenches = {k: _plate_wrench(platforms[k], k, path, rot, unloaded_n, notes)
+    wrenches = {k: _plate_wrench(platforms[k], k, path, rot, unloaded_n, notes, flipped[k])
                 for k in sorted(set(mapping["r"] + mapping["l"]))}
     n = next(iter(wrenches.values()))[0].shape[0]
     feet = {foot: combine_wrenches([wrenches[k][:4] for k in mapping[foot]], unloaded_n) for foot in ("r", "l")}
