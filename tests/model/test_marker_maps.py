@@ -489,3 +489,31 @@ def test_davis_heel_rides_on_the_foot_markers_through_the_walk():
     for i, a in enumerate(np.linspace(0.0, 0.5, 6)):
         R = np.array([[np.cos(a), np.sin(a), 0], [-np.sin(a), np.cos(a), 0], [0, 0, 1]])
         np.testing.assert_allclose(lm["r_heel"][i], ankle + R @ (heel0 - ankle), atol=1e-9)
+
+
+def test_the_pelvis_above_the_feet_is_judged_frame_by_frame():
+    """An 8 m walk (a C3D, y up as its reader turns it) whose pelvis markers are seen in its first half and its foot
+    markers in its second (one-sided camera views, as Codamotion's): medians per marker group
+    differ by 4 m along the walk; the frames that see both say the pelvis is 0.9 m above."""
+    from gaitfd.model.markers import upright
+
+    n = 200
+    x = np.linspace(0.0, 8.0, n)[:, None]
+    walk = {m: np.column_stack([x[:, 0] + dx, np.full(n, dz), np.full(n, h)])
+            for m, dx, dz, h in (("RASI", 0.05, 0.9, 0.12), ("LASI", 0.05, 0.9, -0.12), ("RPSI", -0.1, 0.9, 0.05),
+                                 ("LPSI", -0.1, 0.9, -0.05), ("RHEE", -0.1, 0.05, 0.1), ("LHEE", -0.1, 0.05, -0.1),
+                                 ("RTOE", 0.12, 0.03, 0.1), ("LTOE", 0.12, 0.03, -0.1))}
+    data = md(walk, name="walk.c3d")
+    xyz = data.xyz.copy()
+    pelvis = [data.index(m) for m in ("RASI", "LASI", "RPSI", "LPSI")]
+    feet = [data.index(m) for m in ("RHEE", "LHEE", "RTOE", "LTOE")]
+    xyz[120:, pelvis] = np.nan                  # the pelvis seen in frames 0–119 only
+    xyz[:80, feet] = np.nan                     # the feet in frames 80–199 only
+    data = MarkerData(data.time, data.names, xyz, data.rate_hz, data.source)
+    plain = md({**PELVIS, **LEGS})
+    mmap, _ = resolve_marker_map(load_marker_map("plug-in-gait"), plain, plain)
+    out, note = upright(mmap, data)
+    assert out is data and note is None
+    xyz[:, feet, 1] += 2.0                      # feet 2 m above the pelvis in the frames that see both
+    with pytest.raises(UserError, match="1.1. m above the feet along -y"):
+        upright(mmap, MarkerData(data.time, data.names, xyz, data.rate_hz, data.source))

@@ -8,6 +8,7 @@ from __future__ import annotations
 import difflib
 import re
 import tomllib
+import warnings
 from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
@@ -325,16 +326,24 @@ def missing_segments(mmap: MarkerMap) -> list[str]:
 
 
 def _pelvis_over_feet(mmap: MarkerMap, md: MarkerData) -> np.ndarray | None:
-    """(3,) m the pelvis markers' median position less the feet's (None when either is unknown)."""
-    def median_of(names):
+    """(3,) m the median over frames of the pelvis markers' mean position less the feet's, in the
+    frames where both are seen (None when there are none). Frame by frame: over an 8 m walk whose
+    markers are seen in different stretches (Codamotion's one-sided views), medians taken per
+    marker group differed by 2 m along the walk, more than the pelvis's height."""
+    def mean_of(names):
         idx = [md.index(m) for m in dict.fromkeys(names) if m in md.names]
-        return np.nanmedian(md.xyz[:, idx, :].reshape(-1, 3), axis=0) if idx else np.full(3, np.nan)
+        if not idx:
+            return np.full((md.xyz.shape[0], 3), np.nan)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)     # frames where none is seen: NaN
+            return np.nanmean(md.xyz[:, idx, :], axis=1)
     lms = mmap.landmarks
-    pelvis = median_of(m for k in ("r_hip", "l_hip") if k in lms for c in lms[k].clusters for m in c)
-    feet = median_of(m for k in ("r_heel", "l_heel", "r_toe", "l_toe") if k in lms
-                     for m in lms[k].static.get("mid", ()))
+    pelvis = mean_of(m for k in ("r_hip", "l_hip") if k in lms for c in lms[k].clusters for m in c)
+    feet = mean_of(m for k in ("r_heel", "l_heel", "r_toe", "l_toe") if k in lms
+                   for m in lms[k].static.get("mid", ()))
     d = pelvis - feet
-    return d if np.all(np.isfinite(d)) else None
+    both = np.all(np.isfinite(d), axis=1)
+    return np.median(d[both], axis=0) if both.any() else None
 
 
 def _up(d: np.ndarray) -> str:
