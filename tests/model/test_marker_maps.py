@@ -517,3 +517,13 @@ def test_the_pelvis_above_the_feet_is_judged_frame_by_frame():
     xyz[:, feet, 1] += 2.0                      # feet 2 m above the pelvis in the frames that see both
     with pytest.raises(UserError, match="1.1. m above the feet along -y"):
         upright(mmap, MarkerData(data.time, data.names, xyz, data.rate_hz, data.source))
+
+
+EXTRA_MAPS = sorted((Path(__file__).resolve().parents[2] / "benchmarks" / "extra" / "maps").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", EXTRA_MAPS, ids=[p.stem for p in EXTRA_MAPS])
+def test_the_benchmark_maps_written_from_the_readme_load(path):
+    mmap = load_marker_map(path)
+    assert {"r_hip", "l_hip", "r_knee", "l_knee", "r_ankle", "l_ankle", "r_heel", "l_heel", "r_toe", "l_toe",
+            "neck"} <= set(mmap.landmarks)
