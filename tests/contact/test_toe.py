@@ -209,3 +209,18 @@ def test_no_toe_when_the_sole_already_reaches_the_toe_off():
     toes, report = toes_from_walk(MODEL, t, z, fy)
     assert toes == {} and report["toes"] is False
     assert report["why"].startswith("the sole's end is 2.0 mm above the ground")
+
+
+def test_a_toe_too_short_to_reach_the_toe_off_is_made_long_enough():
+    """A toe landmark far behind the metatarsal heads: the hinge 9 cm up at the toe-off, where
+    0.35 × the heel-to-hinge length cannot reach even rigid. The toe is made as long as a rigid
+    toe must be to touch (κ = 1), and the tip touches at the measured toe-off."""
+    t, z, fy = synthetic_walk(1.0, 0.09, None)
+    names = list(MODEL.point_names)
+    heel, tip = (MODEL.point_local[names.index(n)] for n in ("r_heel", "r_toe"))
+    assert 0.35 * (tip[0] - heel[0]) * np.sin(np.deg2rad(50)) < 0.09     # the default toe falls short
+    toes, _ = toes_from_walk(MODEL, t, z, fy)
+    L, k, _ = toes["r"]
+    assert k == pytest.approx(1.0) and L == pytest.approx(0.09 / np.sin(np.deg2rad(50)))
+    assert 0.09 + L * np.sin(k * np.deg2rad(-50)) == pytest.approx(0.0, abs=1e-9)
+    assert toes["l"][0] == pytest.approx(0.35 * (tip[0] - heel[0]))      # no toe-off of its own: the default

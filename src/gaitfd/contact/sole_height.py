@@ -116,8 +116,11 @@ def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndar
     plantarflexed beyond PUSH_OFF_RAD the hinge's height y_H is read; if their median over both
     feet is below MIN_LIFT_M the sole already reaches the ground as long as the plates are loaded
     (the toe landmark is the toe tip) and no toe is added. Otherwise each toe is TOE_FRACTION of the
-    heel-to-hinge length L_f, and κ (per foot, the median over its toe-offs, clipped to 0–1) makes
-    the toe's tip touch the ground at the toe-off: y_H + L sin(κ u) = 0.
+    heel-to-hinge length L_f, or, where that is shorter, as long as a rigid toe (κ = 1) must be to
+    touch the ground at the foot's measured toe-offs (median of y_H / |sin u|: a toe landmark well
+    behind the metatarsal heads, as Codamotion's), at most TOE_MAX_M; κ (per foot, the median over
+    its toe-offs, clipped to 0–1) makes the toe's tip touch the ground at the toe-off:
+    y_H + L sin(κ u) = 0.
     """
     bw = model.total_mass * model.gravity
     events, hinges, heel_x = {}, {}, {}
@@ -146,7 +149,9 @@ def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndar
         return {}, report
     toes, ratios = {}, {}
     for side in ("r", "l"):
-        length = min(TOE_FRACTION * float(hinges[side][0] - heel_x[side]), TOE_MAX_M)
+        rigid = [max(y, 0.0) / -math.sin(u) for y, u in events[side]]    # κ = 1 just touches
+        length = min(max(TOE_FRACTION * float(hinges[side][0] - heel_x[side]),
+                         float(np.median(rigid)) if rigid else 0.0), TOE_MAX_M)
         if not length > 0:
             continue
         ks = [float(np.clip(-math.asin(min(max(y, 0.0) / length, 1.0)) / u, 0.0, 1.0))
