@@ -27,7 +27,7 @@ from .prep.mass import mass_check
 from .prep.plates import assign_plates
 from .prep.prepare import PreparedForces, prepare_forces
 from .prep.signal import SplineTrajectory, lowpass
-from .prep.static_pose import static_from_motion
+from .prep.static_pose import facing_forward, static_from_motion
 from .prep.treadmill import to_overground
 from .prep.window import SIDE, choose_window, foot_down
 
@@ -250,18 +250,20 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     # (a window given in the trial file outside the span is told the span by its own error)
     given = spec.window_start_s is not None and spec.window_end_s is not None
     span_note = notes[-1] if len(notes) > n_notes and not given else ""
-    if static is None:
+    from_walk = static is None
+    if from_walk:
         feet = _foot_marker_names(mmap)
         left = {m for n, lm in mmap.landmarks.items() if n in ("l_ankle", "l_heel", "l_toe")
                 for m in (*_static_names(lm), *(x for c in lm.clusters for x in c))}
-        static, frames = static_from_motion(markers, feet, left)
+        static, frames = static_from_motion(markers, feet, left, facing_forward(markers, *_side_markers(mmap)))
         inputs["static_pose"] = {"from": "the walk (no static trial)", "foot_flat_frames_s": frames}
     else:
         inputs["static_pose"] = {"from": str(trial.spec.static_file)}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN frames of missing markers
         hip_notes: list[str] = []
-        slm = static_landmarks(mmap, static, spec.height_m, motion=markers, notes=hip_notes)
+        slm = static_landmarks(mmap, static, spec.height_m, motion=markers, notes=hip_notes,
+                               height_sides="r" if from_walk else "rl")
         mlm = motion_landmarks(mmap, static, markers, slm)
     if hip_notes:
         info.extend(hip_notes)

@@ -95,12 +95,16 @@ def test_no_external_force(tmp_path):
     assert e.value.what == "no <ExternalForce> element"
 
 
-def test_two_forces_on_one_foot(tmp_path):
+def test_several_forces_on_one_foot_are_force_plates(tmp_path):
+    """OpenSim adds the forces applied to one body (one ExternalForce per plate of a walkway);
+    AddBiomechanics writes every plate on talus_r. Either way: every enabled force, as a plate."""
     path = _xml(tmp_path, _force("right", "calcn_r"), _force("left", "calcn_l", "1_"),
                 _force("again", "toes_r", "2_"))
-    with pytest.raises(UserError) as e:
-        read_external_loads(path)
-    assert e.value.what == "two forces on the right foot: 'right' and 'again'"
+    plates = read_external_loads(path)
+    assert isinstance(plates, list) and [c.body for c in plates] == ["calcn_r", "calcn_l", "toes_r"]
+    assert sorted(c.force_identifier for c in plates) == ["1_ground_force_v", "2_ground_force_v", "ground_force_v"]
+    # all on one foot, none on the other: plates as well (the feet standing on them take them)
+    assert len(read_external_loads(_xml(tmp_path, _force("a", "talus_r"), _force("b", "talus_r", "1_")))) == 2
 
 
 def test_a_foot_missing(tmp_path):
@@ -282,3 +286,33 @@ def test_forces_along_x_or_along_two_axes_are_refused(tmp_path):
         load_forces(tmp_path / "x_up.mot", read_external_loads(XML))
     with pytest.raises(UserError, match=r"not up along one axis: ground_force_v… along y, 1_ground_force_v… along z"):
         load_forces(tmp_path / "mixed.mot", read_external_loads(XML))
+
+
+def test_an_external_loads_file_with_every_plate_on_one_foot_reads_plates(tmp_path):
+    """AddBiomechanics' ExternalLoads puts both plates on talus_r: gaitfd reads the shipped walk's
+    two forces as plates (to be handed to the feet standing on them), the same wrenches."""
+    feet = load_forces(MOT, read_external_loads(XML))
+    xml = _xml(tmp_path, _force("ForcePlate1", "talus_r"), _force("ForcePlate2", "talus_r", "1_"))
+    plates = load_forces(MOT, read_external_loads(xml))
+    assert plates.feet == {} and len(plates.plates) == 2
+    assert "applies several forces to one foot (ground_force_v on talus_r, 1_ground_force_v on talus_r)" in plates.notes[0]
+    for foot, plate in zip("rl", plates.plates):
+        np.testing.assert_array_equal(plate.force, feet.feet[foot].force)
+        np.testing.assert_array_equal(plate.point, feet.feet[foot].point)
+
+
+def test_torques_about_the_horizontal_axes_at_a_centre_of_pressure_are_dropped(tmp_path):
+    """At a centre of pressure only the vertical free moment is left; a file whose torques reach
+    300 N·m about the horizontal axes (moments about another point) keeps that one, with a note;
+    the shipped walk's (≤ 7 N·m) stay as they are."""
+    path = tmp_path / "grf.mot"
+    rows = ["0\t0\t0\t0\t0\t0\t0\t0\t0\t0", "0.01\t10\t600\t0\t0.2\t0\t0.1\t300\t4\t-250",
+            "0.02\t10\t700\t0\t0.21\t0\t0.1\t280\t5\t-260"]
+    path.write_text("grf\nendheader\ntime\tfx\tfy\tfz\tpx\tpy\tpz\tmx\tmy\tmz\n" + "\n".join(rows) + "\n")
+    cols = ForceColumns("f", "p", "m")
+    f = load_forces(path, {"r": cols, "l": cols})
+    np.testing.assert_array_equal(f.feet["r"].torque, [[0, 0, 0], [0, 4, 0], [0, 5, 0]])
+    assert any("reaches 300 N·m while loaded" in n for n in f.notes)
+    shipped = load_forces(MOT, read_external_loads(XML))
+    assert not any("horizontal axes" in n for n in shipped.notes)
+    assert np.abs(shipped.feet["r"].torque[:, [0, 2]]).max() > 0.5            # kept, not zeroed

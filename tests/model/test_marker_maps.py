@@ -130,6 +130,38 @@ def test_neck_above_the_hips_moves_with_the_pelvis(tmp_path):
     assert traj["neck"][0, 0] > mid[0] + 1.0 + 0.08  # leaning forward with the pelvis
 
 
+def test_a_static_pose_from_the_walk_measures_the_stature_on_its_right_leg(tmp_path):
+    """A static pose taken from the walk has its left ankle from another frame, a step away from
+    its left knee: the neck placed by both legs' stature sat 37 % too high on c3d.org's
+    Codamotion walk. With ``height_sides="r"`` the right leg alone gives the stature."""
+    text = HIP_ALTERNATIVES.format(s="r", S="R") + HIP_ALTERNATIVES.format(s="l", S="L") + """
+    [landmarks.neck]
+    static = {method = "above_hips"}
+    clusters = [["RASI", "LASI", "RPSI", "LPSI"]]
+    [landmarks.r_knee]
+    static = {mid = ["RKNE"]}
+    clusters = [["RKNE"]]
+    [landmarks.l_knee]
+    static = {mid = ["LKNE"]}
+    clusters = [["LKNE"]]
+    [landmarks.r_ankle]
+    static = {mid = ["RANK"]}
+    clusters = [["RANK"]]
+    [landmarks.l_ankle]
+    static = {mid = ["LANK"]}
+    clusters = [["LANK"]]
+    """
+    legs = dict(LEGS)
+    legs["LANK"] = np.array(legs["LANK"]) + [0.8, 0.0, 0.0]        # the left foot-flat frame, a step on
+    static = md({**PELVIS, **legs})
+    mmap, _ = resolve_marker_map(load_marker_map(write_map(tmp_path, text)), static, static)
+    both, right = static_landmarks(mmap, static), static_landmarks(mmap, static, height_sides="r")
+    leg = np.linalg.norm(right["r_hip"] - right["r_knee"]) + np.linalg.norm(right["r_knee"] - right["r_ankle"])
+    mid = 0.5 * (right["r_hip"] + right["l_hip"])
+    np.testing.assert_allclose(right["neck"], mid + [0.0, 0.288 * leg / 0.491, 0.0], atol=1e-12)
+    assert both["neck"][1] - right["neck"][1] > 0.1                  # the stretched left leg
+
+
 def test_toe_extended_forward_along_the_foot(tmp_path):
     text = """
     [landmarks.r_toe]

@@ -12,7 +12,7 @@ from gaitfd.errors import UserError
 from gaitfd.io.data import FootWrench, ForceData, MarkerData, turned_markers
 from gaitfd.prep.heading import find_heading
 from gaitfd.prep.plates import assign_plates
-from gaitfd.prep.static_pose import foot_flat_frame
+from gaitfd.prep.static_pose import facing_forward, foot_flat_frame
 from gaitfd.prep.window import choose_window, foot_down
 
 RATE = 100.0
@@ -230,6 +230,28 @@ def test_foot_flat_frame_is_where_heel_and_toe_are_lowest_together():
     xyz[:, 0, 1], xyz[:, 1, 1] = heel, toe
     md = MarkerData(time=t, names=("HEE", "TOE"), xyz=xyz, rate_hz=100.0)
     assert foot_flat_frame(md, ["HEE"], ["TOE"]) == 80  # both at rest, toe lowest at 0.8 s
+
+
+def test_a_walk_around_a_circuit_takes_its_static_pose_where_the_pelvis_faces_forward():
+    """Around a circuit (Camargo et al.'s walks) the feet are lowest on the way back, facing −x:
+    a static pose taken there put the heel ahead of the toe. Only frames whose pelvis faces +x
+    within 45° are used; a straight walk keeps every frame."""
+    n = 100
+    t = np.arange(n) / 100.0
+    back = t >= 0.5                                     # turned round from 0.5 s
+    sign = np.where(back, -1.0, 1.0)
+    xyz = np.zeros((n, 4, 3))
+    xyz[:, 0, 2], xyz[:, 1, 2] = 0.12 * sign, -0.12 * sign          # RASI right (z > 0) going forward
+    xyz[:, 2, 1] = 0.05 + 0.02 * np.abs(t - 0.3) - 0.01 * back      # heel and toe lowest on the way back …
+    xyz[:, 3, 1] = 0.04 + 0.02 * np.abs(t - 0.3) - 0.01 * back      # … and, facing forward, at 0.3 s
+    md = MarkerData(time=t, names=("RASI", "LASI", "HEE", "TOE"), xyz=xyz, rate_hz=100.0)
+    ok = facing_forward(md, ["RASI"], ["LASI"])
+    assert ok[:50].all() and not ok[50:].any()
+    assert foot_flat_frame(md, ["HEE"], ["TOE"]) >= 50
+    assert foot_flat_frame(md, ["HEE"], ["TOE"], ok) == 30
+    straight = MarkerData(time=t, names=md.names, xyz=np.where(back[:, None, None], xyz * [1, 1, -1], xyz),
+                          rate_hz=100.0)
+    assert facing_forward(straight, ["RASI"], ["LASI"]).all()
 
 
 def test_mass_check_warns_and_takes_the_plates_mass(synthetic):

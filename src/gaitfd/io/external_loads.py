@@ -28,6 +28,9 @@ FEET = ("r", "l")
 UNLOADED_N = 1.0
 #: a plate read from a .mot carries a contact above this vertical force (N), as in gaitfd.prep.plates.
 LOADED_N = 20.0
+#: at a centre of pressure the torque about the horizontal axes is zero; beyond this (N·m, while
+#: loaded over 5 × LOADED_N) a file's torques are moments about some other point.
+HORIZONTAL_TORQUE_MAX_NM = 20.0
 
 
 @dataclass(frozen=True)
@@ -76,10 +79,12 @@ def _text(elem: ET.Element, tag: str) -> str | None:
     return child.text.strip() or None
 
 
-def read_external_loads(xml_path: str | os.PathLike) -> dict[str, ForceColumns]:
-    """Read an OpenSim ExternalLoads file: {"r": ForceColumns, "l": ForceColumns}.
-
-    Disabled forces (``isDisabled`` true) are skipped; each foot must have exactly one force.
+def read_external_loads(xml_path: str | os.PathLike) -> dict[str, ForceColumns] | list[ForceColumns]:
+    """Read an OpenSim ExternalLoads file: {"r": ForceColumns, "l": ForceColumns}, one force per
+    foot; or, when it applies several forces to one foot (OpenSim adds them: one ExternalForce per
+    plate of a walkway; AddBiomechanics writes every plate on ``talus_r``), every enabled force as a
+    force plate (a list, in the file's order), which ``load_forces`` hands to the feet standing on
+    them. Disabled forces (``isDisabled`` true) are skipped; each foot needs at least one force.
     """
     path = Path(xml_path)
     text = read_text_file(path, "OpenSim ExternalLoads XML file")
@@ -95,8 +100,8 @@ def read_external_loads(xml_path: str | os.PathLike) -> dict[str, ForceColumns]:
     if not forces:
         raise UserError(path, "no <ExternalForce> element",
                         "expected an OpenSim ExternalLoads file with one ExternalForce per foot")
-    found: dict[str, ForceColumns] = {}
-    names: dict[str, str] = {}
+    found: dict[str, list[ForceColumns]] = {}
+    ordered: list[ForceColumns] = []
     for elem in forces:
         label = elem.get("name") or "(unnamed)"
         if (_text(elem, "isDisabled") or "false").lower() in ("true", "1", "yes"):
@@ -120,17 +125,16 @@ def read_external_loads(xml_path: str | os.PathLike) -> dict[str, ForceColumns]:
         if point_id is None:
             raise UserError(path, f"ExternalForce {label!r} has no point_identifier",
                             "gaitfd needs the point of application (centre of pressure)")
-        if foot in found:
-            raise UserError(path, f"two forces on the {'right' if foot == 'r' else 'left'} foot: "
-                                  f"{names[foot]!r} and {label!r}",
-                            "disable one with <isDisabled>true</isDisabled>")
-        found[foot] = ForceColumns(force_id, point_id, _text(elem, "torque_identifier"), body)
-        names[foot] = label
+        cols = ForceColumns(force_id, point_id, _text(elem, "torque_identifier"), body)
+        found.setdefault(foot, []).append(cols)
+        ordered.append(cols)
+    if any(len(v) > 1 for v in found.values()):
+        return ordered
     for foot in FEET:
         if foot not in found:
             raise UserError(path, f"no enabled ExternalForce on the {'right' if foot == 'r' else 'left'} foot",
                             "gaitfd needs one force per foot (bodies ending in _r and _l)")
-    return {foot: found[foot] for foot in FEET}
+    return {foot: found[foot][0] for foot in FEET}
 
 
 _SIDE_TOKEN = {"r": "r", "right": "r", "l": "l", "left": "l"}
@@ -285,6 +289,26 @@ def _wrench(table, cols: ForceColumns, path: Path) -> FootWrench:
     return FootWrench(force=force, point=point, torque=torque)
 
 
+def _free_moment_only(w: FootWrench, what: str, path: Path, notes: list) -> FootWrench:
+    """The wrench with its torque's horizontal components zeroed, with a note, where they exceed
+    HORIZONTAL_TORQUE_MAX_NM while loaded (y up): at a centre of pressure only the vertical free
+    moment is left, and a planar model would take the rest (about the lateral axis) as an ankle
+    moment. AddBiomechanics' export of Camargo et al.'s walks gives the centre of pressure with
+    moments up to 1,538 N·m about the horizontal axes; inverse dynamics then had joint moments of
+    1,700 N·m."""
+    loaded = w.force[:, 1] > 5.0 * LOADED_N
+    horizontal = np.abs(w.torque[loaded][:, [0, 2]]) if loaded.any() else np.zeros((0, 2))
+    peak = float(horizontal.max()) if horizontal.size else 0.0
+    if peak <= HORIZONTAL_TORQUE_MAX_NM:
+        return w
+    notes.append(f"{path}: {what}: its torque about the horizontal axes reaches {peak:.0f} N·m while loaded, "
+                 f"where a centre of pressure has none (moments about another point?): only the vertical "
+                 f"free moment is kept; check the file")
+    torque = w.torque.copy()
+    torque[:, [0, 2]] = 0.0
+    return replace(w, torque=torque)
+
+
 def _outline(w: FootWrench, on_N: float = LOADED_N) -> np.ndarray:
     """(4, 3) m corners of the horizontal box the plate's loaded CoP covers, PLATE_MARGIN_M wider."""
     loaded = w.force[:, 1] >= on_N
@@ -312,12 +336,14 @@ def _up_axis(wrenches: dict[str, FootWrench], path: Path) -> str:
     return next(iter(axes.values()), "y")
 
 
-def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | None) -> ForceData:
+def load_forces(mot_path: str | os.PathLike,
+                columns: dict[str, ForceColumns] | list[ForceColumns] | None) -> ForceData:
     """Read the ground reactions from an OpenSim .mot/.sto file (N, m, N·m, ground), per foot.
     ``columns`` None: from the column names (:func:`columns_by_name`); names that say no side but
     pair forces with points (:func:`plate_columns`) give force plates instead, which
     ``gaitfd.prep.plates`` hands to the feet standing on them (each plate's outline: the box its
-    loaded centre of pressure covers).
+    loaded centre of pressure covers); a list: those columns are the plates (an ExternalLoads file
+    with several forces on one foot, :func:`read_external_loads`).
 
     Forces largest along z (a z-up lab, as OpenSim's C3DFileAdapter writes it) are turned into
     OpenSim's frame, y up (``AXIS_MAPS["z"]``, with a note; ``vertical_axis`` "z"); largest along x
@@ -327,7 +353,10 @@ def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | 
     path = Path(mot_path)
     table = read_sto(path)
     plates, notes, from_names = [], [], columns is None
-    if columns is None:
+    xml_plates = isinstance(columns, list)
+    if xml_plates:
+        plates, columns = columns, {}
+    elif columns is None:
         table = _axes_as_xyz(table)
         plates = [] if any(map(_side, triples(table.names))) else plate_columns(table.names)
         columns = {} if plates else columns_by_name(table.names, path)
@@ -353,8 +382,13 @@ def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | 
                      f"y up ((x, y, z) → (x, z, −y))")
     vertical = "z" if axis == "z" else None
     if plates:
-        wrenches = tuple(_in_si(raw[c.force_identifier], f"plate {c.force_identifier}", path, notes) for c in plates)
-        notes.insert(0, f"{path}: the force columns' names say no side: {len(plates)} force plate(s) "
+        wrenches = tuple(_free_moment_only(raw[c.force_identifier] if xml_plates else
+                                           _in_si(raw[c.force_identifier], f"plate {c.force_identifier}", path, notes),
+                                           f"plate {c.force_identifier}", path, notes) for c in plates)
+        why = ("the ExternalLoads file applies several forces to one foot ("
+               + ", ".join(f"{c.force_identifier} on {c.body}" for c in plates) + "): read as force plates"
+               if xml_plates else "the force columns' names say no side")
+        notes.insert(0, f"{path}: {why}: {len(plates)} force plate(s) "
                         f"({', '.join(c.force_identifier for c in plates)}) go to the feet standing on them")
         return ForceData(time=time, feet={}, rate_hz=rate, source=path, plates=wrenches,
                          plate_corners=tuple(_outline(w) for w in wrenches), vertical_axis=vertical,
@@ -363,4 +397,6 @@ def load_forces(mot_path: str | os.PathLike, columns: dict[str, ForceColumns] | 
     if from_names:
         feet = {foot: _in_si(w, f"the {'right' if foot == 'r' else 'left'} foot's force", path, notes)
                 for foot, w in feet.items()}
+    feet = {foot: _free_moment_only(w, f"the {'right' if foot == 'r' else 'left'} foot's force", path, notes)
+            for foot, w in feet.items()}
     return ForceData(time=time, feet=feet, rate_hz=rate, source=path, vertical_axis=vertical, notes=tuple(notes))

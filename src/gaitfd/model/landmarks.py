@@ -22,11 +22,11 @@ def _mean_of(md: MarkerData, names, where) -> np.ndarray:
     return np.nanmean(md.xyz[:, [md.names.index(n) for n in names], :].mean(axis=1), axis=0)
 
 
-def _height(out: dict, height_m: float | None, source) -> float:
+def _height(out: dict, height_m: float | None, source, sides: str = "rl") -> float:
     if height_m:
         return float(height_m)
     legs = [np.linalg.norm(out[f"{s}_hip"] - out[f"{s}_knee"]) + np.linalg.norm(out[f"{s}_knee"] - out[f"{s}_ankle"])
-            for s in "rl" if all(f"{s}_{k}" in out for k in ("hip", "knee", "ankle"))]
+            for s in sides if all(f"{s}_{k}" in out for k in ("hip", "knee", "ankle"))]
     if not legs:
         raise UserError(str(source or "static"), "the body height is needed to place the neck above the hips",
                         "set height_m in the trial file, or give the map knee and ankle landmarks")
@@ -34,11 +34,14 @@ def _height(out: dict, height_m: float | None, source) -> float:
 
 
 def static_landmarks(mmap: MarkerMap, static: MarkerData, height_m: float | None = None,
-                     motion: MarkerData | None = None, notes: list[str] | None = None) -> dict[str, np.ndarray]:
+                     motion: MarkerData | None = None, notes: list[str] | None = None,
+                     height_sides: str = "rl") -> dict[str, np.ndarray]:
     """Landmark positions (3,) m in the static trial (averaged over its frames). ``height_m``
     (stature, m) is used by the 'above_hips' method; without it the stature is estimated from the
-    leg landmarks (Winter's proportions). ``motion`` (the walk, oriented like ``static``) is what
-    'functional' hip centres are fitted to; their notes (which centre was used) go to ``notes``."""
+    leg landmarks of ``height_sides`` (Winter's proportions; "r" for a static pose taken from the
+    walk, whose left ankle and foot come from another frame than its left knee). ``motion`` (the
+    walk, oriented like ``static``) is what 'functional' hip centres are fitted to; their notes
+    (which centre was used) go to ``notes``."""
     out = {}
     for name, lm in sorted(mmap.landmarks.items(), key=lambda kv: kv[1].static.get("method") == "above_hips"):
         st = lm.static
@@ -51,7 +54,7 @@ def static_landmarks(mmap: MarkerMap, static: MarkerData, height_m: float | None
             if "r_hip" not in out or "l_hip" not in out:
                 raise UserError(mmap.source, f"landmark {name}: 'above_hips' needs the r_hip and l_hip landmarks",
                                 "add them to the map")
-            up = st.get("fraction_of_height", TRUNK_OF_HEIGHT) * _height(out, height_m, static.source)
+            up = st.get("fraction_of_height", TRUNK_OF_HEIGHT) * _height(out, height_m, static.source, height_sides)
             out[name] = 0.5 * (out["r_hip"] + out["l_hip"]) + np.array([0.0, up, 0.0])
         else:
             p = _mean_of(static, st["mid"], name) + np.asarray(st.get("offset_m", [0.0, 0.0, 0.0]), float)

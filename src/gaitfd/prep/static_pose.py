@@ -2,12 +2,14 @@
 
 The static pose places the landmarks relative to their marker clusters and gives the feet (foot
 flat, sole on the ground). A walk holds such a pose for each foot at mid-stance: the frame where
-its heel and toe markers are both nearest their lowest heights. The pose uses, for the markers of
-the left foot's landmarks, the left foot's frame, and for every other marker the right foot's.
+its heel and toe markers are both nearest their lowest heights, among the frames whose pelvis faces
+the walking direction. The pose uses, for the markers of the left foot's landmarks, the left
+foot's frame, and for every other marker the right foot's.
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterable
 
 import numpy as np
@@ -16,9 +18,26 @@ from gaitfd.errors import UserError
 from gaitfd.io.data import MarkerData
 
 
-def foot_flat_frame(md: MarkerData, heel: Iterable[str], toe: Iterable[str]) -> int:
+FACING_COS = np.cos(np.deg2rad(45.0))   # a frame's pelvis faces the walk's +x within 45°
+
+
+def facing_forward(md: MarkerData, right: Iterable[str], left: Iterable[str]) -> np.ndarray:
+    """(n,) bool: the frames whose pelvis (its right markers less its left ones, x forward, y up,
+    z right) faces +x within 45° in the horizontal plane; all frames when none does."""
+    def mean(names):
+        idx = [md.names.index(n) for n in names if n in md.names]
+        return np.nanmean(md.xyz[:, idx, :], axis=1) if idx else np.full((md.xyz.shape[0], 3), np.nan)
+
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        lat = mean(right) - mean(left)
+        ok = lat[:, 2] > FACING_COS * np.hypot(lat[:, 0], lat[:, 2])    # facing = y × lat = (lat_z, 0, −lat_x)
+    return ok if ok.any() else np.ones(len(ok), bool)
+
+
+def foot_flat_frame(md: MarkerData, heel: Iterable[str], toe: Iterable[str], usable: np.ndarray | None = None) -> int:
     """Index of the frame where the mean heel and mean toe markers are together lowest
-    (each measured from its own 5th-percentile height)."""
+    (each measured from its own 5th-percentile height), among the ``usable`` frames (all)."""
     def height(names):
         idx = [md.names.index(n) for n in names if n in md.names]
         if not idx:
@@ -27,7 +46,7 @@ def foot_flat_frame(md: MarkerData, heel: Iterable[str], toe: Iterable[str]) -> 
         return np.nanmean(md.xyz[:, idx, 1], axis=1)
 
     h, t = height(list(heel)), height(list(toe))
-    ok = np.isfinite(h) & np.isfinite(t)
+    ok = np.isfinite(h) & np.isfinite(t) & (True if usable is None else usable)
     if not ok.any():
         raise UserError(str(md.source or "markers"), "no frame with both heel and toe markers")
     score = np.where(ok, (h - np.nanpercentile(h, 5)) + (t - np.nanpercentile(t, 5)), np.inf)
@@ -35,15 +54,16 @@ def foot_flat_frame(md: MarkerData, heel: Iterable[str], toe: Iterable[str]) -> 
 
 
 def static_from_motion(md: MarkerData, feet: dict[str, tuple[list[str], list[str]]],
-                       left_markers: Iterable[str]) -> tuple[MarkerData, dict[str, float]]:
+                       left_markers: Iterable[str], usable: np.ndarray | None = None) -> tuple[MarkerData, dict[str, float]]:
     """A one-frame static pose from the walk ``md``. ``feet[foot]`` = (heel markers, toe markers);
-    ``left_markers``: the markers taken from the left foot-flat frame. Returns the pose and the
-    frame times used per foot (s)."""
+    ``left_markers``: the markers taken from the left foot-flat frame; ``usable`` (n,) bool: the
+    frames to choose from (``facing_forward``: a walk that turns, around a circuit, has foot-flat
+    frames facing back). Returns the pose and the frame times used per foot (s)."""
     if not feet:
         raise UserError(str(md.source or "markers"), "no static trial, and the marker map has no heel and "
                         "toe landmarks to find a foot-flat pose in the walk",
                         "give [markers] static = ..., or add heel/toe landmarks to the map")
-    frames = {f: foot_flat_frame(md, *feet[f]) for f in feet}
+    frames = {f: foot_flat_frame(md, *feet[f], usable) for f in feet}
     right = frames.get("r", next(iter(frames.values())))
     left = frames.get("l", right)
     xyz = md.xyz[right].copy()
