@@ -250,12 +250,13 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     # (a window given in the trial file outside the span is told the span by its own error)
     given = spec.window_start_s is not None and spec.window_end_s is not None
     span_note = notes[-1] if len(notes) > n_notes and not given else ""
+    facing = facing_forward(markers, *_side_markers(mmap))
     from_walk = static is None
     if from_walk:
         feet = _foot_marker_names(mmap)
         left = {m for n, lm in mmap.landmarks.items() if n in ("l_ankle", "l_heel", "l_toe")
                 for m in (*_static_names(lm), *(x for c in lm.clusters for x in c))}
-        static, frames = static_from_motion(markers, feet, left, facing_forward(markers, *_side_markers(mmap)))
+        static, frames = static_from_motion(markers, feet, left, facing)
         inputs["static_pose"] = {"from": "the walk (no static trial)", "foot_flat_frames_s": frames}
     else:
         inputs["static_pose"] = {"from": str(trial.spec.static_file)}
@@ -356,7 +357,7 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     z_f = lowpass(z_ik, markers.rate_hz, spec.lowpass_hz, axis=0)
     motion = SplineTrajectory(t, z_f)
     fy = {f: np.nan_to_num(np.interp(t, forces.time, forces.feet[f][:, 1], left=0.0, right=0.0)) for f in forces.feet}
-    model, ends, sole_report = soles_from_walk(model, t, z_f, fy)
+    model, ends, sole_report = soles_from_walk(model, t, z_f, fy, facing_forward(markers, *_side_markers(mmap)))
     inputs = {**c.inputs, **sole_report}
     for f, r in sole_report["soles_from_stance"].items():
         if r["moved"] and max(abs(r["heel_shift_m"]), abs(r["toe_shift_m"])) > SOLE_SHIFT_WARN_M:

@@ -58,3 +58,13 @@ def test_a_foot_that_never_slows_is_left_as_the_static_pose_made_it():
     assert not report["r"]["moved"] and "static pose" in report["r"]["note"]
     assert report["l"]["moved"]                   # the left foot stands still
     assert np.array_equal(sole_heights(model, z[:1], "r"), sole_heights(MODEL, z[:1], "r"))
+
+
+def test_frames_facing_away_are_not_read():
+    """Only the ``usable`` frames place the soles (the pipeline's: the pelvis facing the walk)."""
+    t, z, fy = rolling_stance(0.3)
+    usable = np.zeros(len(t), bool)
+    model, report = soles_from_stance(MODEL, t, z, fy, usable=usable)
+    assert not report["r"]["moved"] and not report["l"]["moved"]
+    usable[len(t) // 2:] = True                   # the second half only: still 50 ms of foot-flat
+    assert soles_from_stance(MODEL, t, z, fy, usable=usable)[1]["r"]["moved"]

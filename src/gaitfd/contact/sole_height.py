@@ -48,11 +48,14 @@ MIN_LIFT_M = 0.005      # a toe when the sole's end is this high at the measured
 PUSH_OFF_RAD = math.radians(-20.0)   # a toe-off counts when the sole line is plantarflexed beyond
 
 
-def _plate_edges(fy, bw: float) -> tuple[np.ndarray, np.ndarray]:
+def _plate_edges(fy, bw: float, usable: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(rises, falls): the first frames above / at or below EVENT_BW body weights of a plate's
-    vertical force fy (n,) N (heel strikes and toe-offs)."""
+    vertical force fy (n,) N (heel strikes and toe-offs), among the ``usable`` frames (all)."""
     on = np.asarray(fy) > EVENT_BW * bw
-    return np.flatnonzero(~on[:-1] & on[1:]) + 1, np.flatnonzero(on[:-1] & ~on[1:]) + 1
+    rises, falls = np.flatnonzero(~on[:-1] & on[1:]) + 1, np.flatnonzero(on[:-1] & ~on[1:]) + 1
+    if usable is None:
+        return rises, falls
+    return rises[usable[rises]], falls[usable[falls]]
 
 
 def flat_depth(load_n: float, length_m: float, params: ContactParams = ContactParams()) -> float:
@@ -77,9 +80,10 @@ def foot_flat(loaded: np.ndarray, omega: np.ndarray, n_min: int) -> np.ndarray:
 
 
 def soles_from_stance(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray],
-                      params: ContactParams = ContactParams()) -> tuple[Model, dict]:
+                      params: ContactParams = ContactParams(), usable: np.ndarray | None = None) -> tuple[Model, dict]:
     """(model with heel and toe points moved, report {foot: {...}}). z (n, 14) the motion at time
-    (n,) s; fy {foot: (n,) N} each foot's measured vertical force at those times."""
+    (n,) s; fy {foot: (n,) N} each foot's measured vertical force at those times; usable (n,) bool
+    the frames to read (all)."""
     names = list(model.point_names)
     local = np.array(model.point_local)
     bw = model.total_mass * model.gravity
@@ -88,7 +92,8 @@ def soles_from_stance(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[st
         ih, it = names.index(f"{f}_heel"), names.index(f"{f}_toe")
         seg = model.feet[f]
         theta = np.array([frames(model, zi)[0][seg] for zi in z])
-        flat = foot_flat(fy[f] > LOAD_BW * bw, np.abs(np.gradient(theta, time)),
+        loaded = (fy[f] > LOAD_BW * bw) & (True if usable is None else usable)
+        flat = foot_flat(loaded, np.abs(np.gradient(theta, time)),
                          math.ceil(MIN_FLAT_S / float(np.median(np.diff(time))) - 1e-9))
         if not flat.any():
             report[f] = {"frames": 0, "moved": False,
@@ -107,7 +112,8 @@ def soles_from_stance(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[st
     return model.replace(point_local=local), report
 
 
-def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray]) -> tuple[dict, dict]:
+def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray],
+                   usable: np.ndarray | None = None) -> tuple[dict, dict]:
     """({side: (toe_m, toe_ratio, toe_angle_rad)} or {} when the soles need no toes, report).
 
     time (n,) s, z (n, 14) the captured motion, fy {side: (n,) N} the measured vertical forces.
@@ -130,7 +136,7 @@ def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndar
         heel_x[side] = heel[0]
         hinges[side] = np.array([tip[0], tip[1], heel_toe_angle(heel, tip)])
         hx, hy, beta = hinges[side][:3]
-        falls = _plate_edges(fy[side], bw)[1]
+        falls = _plate_edges(fy[side], bw, usable)[1]
         rows = []
         for i in falls:
             th, o = frames(model, z[i])
@@ -166,7 +172,8 @@ def toes_from_walk(model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndar
     return out, report
 
 
-def heels_from_strikes(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray]) -> tuple[dict, dict]:
+def heels_from_strikes(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray],
+                       usable: np.ndarray | None = None) -> tuple[dict, dict]:
     """({side: (heel_raise_m, heel_length_m)} for the feet whose heel needs rounding, report); see
     the module. time (n,) s, z (n, 14) the captured motion, fy {side: (n,) N} measured vertical
     forces."""
@@ -177,7 +184,7 @@ def heels_from_strikes(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[s
         heel, tip = heel_toe_line(model, f)
         beta = heel_toe_angle(heel, tip)
         strikes = []
-        for i in _plate_edges(fy[f], bw)[0]:
+        for i in _plate_edges(fy[f], bw, usable)[0]:
             theta, origin = frames(model, z[i])
             u = theta[seg] + beta
             y = points_world(model, z[i], np.array([seg]), heel[None])[0, 1]
@@ -195,14 +202,17 @@ def heels_from_strikes(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[s
     return out, report
 
 
-def soles_from_walk(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray]) -> tuple[Model, dict, dict]:
+def soles_from_walk(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[str, np.ndarray],
+                    usable: np.ndarray | None = None) -> tuple[Model, dict, dict]:
     """Everything the walk says about the soles: (model with the heel and toe points moved
     (``soles_from_stance``), {side: ``SoleEnds``} (toes: ``toes_from_walk``,
     heels: ``heels_from_strikes``; only the feet that need either), report {"soles_from_stance",
-    "toes", "heels"} for summary.json's inputs)."""
-    model, soles = soles_from_stance(model, time, z, fy)
-    toes, toe_report = toes_from_walk(model, time, z, fy)
-    heels, heel_report = heels_from_strikes(model, time, z, fy)
+    "toes", "heels"} for summary.json's inputs). usable (n,) bool: the frames to read (all; the
+    pipeline passes those whose pelvis faces the walking direction: a planar model's IK of a
+    walk turning round a circuit says nothing of its soles)."""
+    model, soles = soles_from_stance(model, time, z, fy, usable=usable)
+    toes, toe_report = toes_from_walk(model, time, z, fy, usable)
+    heels, heel_report = heels_from_strikes(model, time, z, fy, usable)
     ends = {f: SoleEnds(*toes.get(f, (0.0, 1.0, 0.0)), *heels.get(f, (0.0, 0.0))) for f in ("r", "l")
             if f in toes or f in heels}
     return model, ends, {"soles_from_stance": soles, "toes": toe_report, "heels": heel_report}
