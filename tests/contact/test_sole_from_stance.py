@@ -68,3 +68,12 @@ def test_frames_facing_away_are_not_read():
     assert not report["r"]["moved"] and not report["l"]["moved"]
     usable[len(t) // 2:] = True                   # the second half only: still 50 ms of foot-flat
     assert soles_from_stance(MODEL, t, z, fy, usable=usable)[1]["r"]["moved"]
+
+
+def test_a_sole_the_walk_would_put_at_the_ankle_stays_where_the_static_put_it():
+    """Frames whose IK says nothing of the soles (a turning walk seen by a planar model) once put a
+    sole 136 mm up, at the ankle, and the calibration stopped with an internal error."""
+    t, z, fy = rolling_stance(0.3, lift_m=-0.12)          # the body 12 cm *below* the ground
+    model, report = soles_from_stance(MODEL, t, z, fy)
+    assert not report["r"]["moved"] and "of the ankle" in report["r"]["note"]
+    assert np.array_equal(model.point_local, MODEL.point_local)

@@ -37,6 +37,7 @@ LOAD_BW = 0.3       # a foot-flat frame: the foot's plate carries at least this 
 FLAT_RADPS = 0.5    # … and the foot turns slower than this (rad/s)
 MIN_FLAT_S = 0.05   # at least this much foot-flat time (s): short of it, the loaded frames turning slowest …
 FLAT_MAX_RADPS = 1.0  # … up to this (rad/s) make it up; short even then, the foot is left as the static pose made it
+ANKLE_CLEAR_M = 0.02  # a heel or toe point moved to within this of the ankle (or above it) is no sole: not moved
 EVENT_BW = 0.02                       # heel strikes and toe-offs: the plate's load crosses this (as contact_timing)
 STRIKE_MIN_RAD = np.deg2rad(2.0)      # … with the sole line dorsiflexed more than this
 HEEL_MIN_DEPTH_M = 0.003              # a heel this deep at its strikes (median) needs rounding
@@ -105,6 +106,12 @@ def soles_from_stance(model: Model, time: np.ndarray, z: np.ndarray, fy: dict[st
         depth = flat_depth(float(np.median(fy[f][flat])), float(local[it, 0] - local[ih, 0]), params)
         cos = np.cos(np.median(theta[flat]))
         shift = -(np.median(y, axis=0) + depth) / cos       # along ȳ, so the median height is −depth
+        if max(local[ih, 1] + shift[0], local[it, 1] + shift[1]) > -ANKLE_CLEAR_M:
+            report[f] = {"frames": int(flat.sum()), "moved": False,
+                         "note": f"the foot-flat frames would move the heel {1000 * shift[0]:+.0f} mm and the toe "
+                                 f"{1000 * shift[1]:+.0f} mm, to within {1000 * ANKLE_CLEAR_M:.0f} mm of the ankle: "
+                                 "heel and toe from the static pose"}
+            continue
         local[ih, 1] += shift[0]
         local[it, 1] += shift[1]
         report[f] = {"frames": int(flat.sum()), "moved": True, "depth_m": depth,
