@@ -134,22 +134,12 @@ def test_a_static_pose_from_the_walk_measures_the_stature_on_its_right_leg(tmp_p
     """A static pose taken from the walk has its left ankle from another frame, a step away from
     its left knee: the neck placed by both legs' stature sat 37 % too high on c3d.org's
     Codamotion walk. With ``height_sides="r"`` the right leg alone gives the stature."""
-    text = HIP_ALTERNATIVES.format(s="r", S="R") + HIP_ALTERNATIVES.format(s="l", S="L") + """
+    joints = "".join(f'[landmarks.{s}_{j}]\nstatic = {{mid = ["{s.upper()}{m}"]}}\nclusters = [["{s.upper()}{m}"]]\n'
+                     for s in "rl" for j, m in (("knee", "KNE"), ("ankle", "ANK")))
+    text = HIP_ALTERNATIVES.format(s="r", S="R") + HIP_ALTERNATIVES.format(s="l", S="L") + joints + """
     [landmarks.neck]
     static = {method = "above_hips"}
     clusters = [["RASI", "LASI", "RPSI", "LPSI"]]
-    [landmarks.r_knee]
-    static = {mid = ["RKNE"]}
-    clusters = [["RKNE"]]
-    [landmarks.l_knee]
-    static = {mid = ["LKNE"]}
-    clusters = [["LKNE"]]
-    [landmarks.r_ankle]
-    static = {mid = ["RANK"]}
-    clusters = [["RANK"]]
-    [landmarks.l_ankle]
-    static = {mid = ["LANK"]}
-    clusters = [["LANK"]]
     """
     legs = dict(LEGS)
     legs["LANK"] = np.array(legs["LANK"]) + [0.8, 0.0, 0.0]        # the left foot-flat frame, a step on
