@@ -33,6 +33,7 @@ from .prep.window import SIDE, choose_window, foot_down
 
 
 SOLE_SHIFT_WARN_M = 0.015  # a sole moved more than this by the walk's foot-flat frames is warned about
+TRAVEL_MPS = 0.3  # a pelvis travelling faster than this (median horizontal speed, m/s) walks overground
 
 # the coordinates each segment's landmarks drive (fixed at neutral when they are missing)
 _SEGMENT_COORD = {
@@ -204,6 +205,24 @@ def _orient(mmap, markers, static, forces):
     return markers, static, forces, info
 
 
+def travel_speed(mmap: MarkerMap, md: MarkerData, over_s: float = 1.0) -> float:
+    """The pelvis markers' median horizontal travel over ``over_s`` (at most half the record), per
+    second (m/s): its sway averages out, ≈ 0 on a treadmill (the shipped walk: 0.0x), the walking
+    speed overground, round a circuit too. Overground the belt-speed estimate from the stance feet
+    is not needed (a sprint's rolling stance feet read as a belt at −0.6 m/s)."""
+    right, left = _side_markers(mmap)
+    idx = [md.index(n) for n in dict.fromkeys((*right, *left)) if n in md.names]
+    if not idx or len(md.time) < 3:
+        return 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        centre = np.nanmean(md.xyz[:, idx, :], axis=1)[:, [0, 2]]
+    k = max(1, int(round(min(over_s, 0.5 * (md.time[-1] - md.time[0])) * md.rate_hz)))
+    step = np.linalg.norm(centre[k:] - centre[:-k], axis=1) / (md.time[k:] - md.time[:-k])
+    step = step[np.isfinite(step)]
+    return float(np.median(step)) if step.size else 0.0
+
+
 def _foot_points(mlm: dict[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
     return {f: {k: mlm[f"{f}_{k}"] for k in ("ankle", "heel", "toe") if f"{f}_{k}" in mlm} for f in "rl"}
 
@@ -278,6 +297,10 @@ def check_inputs(trial: Trial) -> CheckedInputs:
                          f"(CoP {c.distance_m * 100:.0f} cm from it, {c.other_distance_m * 100:.0f} cm from the other)"
                          + (f"; both feet on it from {c.shared_from_s:.3f} s" if c.shared_from_s is not None else ""))
     speed = "auto" if spec.treadmill_speed_mps is None else spec.treadmill_speed_mps
+    if speed == "auto":
+        inputs["pelvis_speed_mps"] = travel_speed(mmap, markers)
+        if inputs["pelvis_speed_mps"] > TRAVEL_MPS:
+            speed = 0.0      # the subject travels: overground
     # the rear foot stands still in mid-stance (the toe tip rolls with the shoe)
     foot_x = {f: np.column_stack([p[k][:, 0] for k in ("heel", "ankle") if k in p]) for f, p in points.items()}
     forces = prepare_forces(raw_forces, markers, speed, foot_x=foot_x)
