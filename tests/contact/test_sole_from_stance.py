@@ -37,8 +37,9 @@ def test_a_foot_rolling_through_its_stance_is_placed_at_the_contact_depth(omega)
     r = report["r"]
     assert r["moved"]
     assert r["frames"] >= round(MIN_FLAT_S / (t[1] - t[0]))
-    depth = flat_depth(600.0, float(np.diff(np.array(MODEL.point_local)[[list(MODEL.point_names).index("r_heel"),
-                                                                        list(MODEL.point_names).index("r_toe")], 0])[0]))
+    names = list(MODEL.point_names)
+    heel, toe = (np.array(MODEL.point_local)[names.index(n)] for n in ("r_heel", "r_toe"))
+    depth = flat_depth(600.0, float(toe[0] - heel[0]))
     assert r["depth_m"] == pytest.approx(depth)
     # in mid-stance (where the slowest and the slow frames agree) heel and toe sit at −depth
     y = sole_heights(model, z[len(t) // 2:len(t) // 2 + 1], "r")[0]

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from gaitfd.errors import UserError
-from gaitfd.io.external_loads import ForceColumns, foot_of_body, load_forces, read_external_loads
+from gaitfd.io.external_loads import ForceColumns, foot_of_body, read_external_loads
+from gaitfd.io.force_table import load_forces
 from gaitfd.io.trial import default_trial_path
 
 DATA = default_trial_path().parent
@@ -144,7 +145,7 @@ def test_nan_point_while_unloaded_is_zeroed(tmp_path):
 
 
 def test_columns_by_name():
-    from gaitfd.io.external_loads import columns_by_name
+    from gaitfd.io.force_table import columns_by_name
 
     xyz = lambda *ps: [p + a for p in ps for a in "xyz"]  # noqa: E731
     cols = columns_by_name(["time"] + xyz("R_GRF_F", "R_GRF_COP", "L_GRF_F", "L_GRF_COP", "R_GRF_M", "L_GRF_M"), "a.mot")
@@ -295,7 +296,8 @@ def test_an_external_loads_file_with_every_plate_on_one_foot_reads_plates(tmp_pa
     xml = _xml(tmp_path, _force("ForcePlate1", "talus_r"), _force("ForcePlate2", "talus_r", "1_"))
     plates = load_forces(MOT, read_external_loads(xml))
     assert plates.feet == {} and len(plates.plates) == 2
-    assert "applies several forces to one foot (ground_force_v on talus_r, 1_ground_force_v on talus_r)" in plates.notes[0]
+    assert ("applies several forces to one foot (ground_force_v on talus_r, 1_ground_force_v on talus_r)"
+            in plates.notes[0])
     for foot, plate in zip("rl", plates.plates):
         np.testing.assert_array_equal(plate.force, feet.feet[foot].force)
         np.testing.assert_array_equal(plate.point, feet.feet[foot].point)

@@ -304,7 +304,8 @@ def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence
     fp = c3d["parameters"]["FORCE_PLATFORM"]
     flipped = [_kistler_origin_flipped(fp, k) for k in range(len(platforms))]
     if plate_feet is None:
-        parts = [_plate_wrench(platforms[k], k, path, rot, unloaded_n, notes, flipped[k]) for k in range(len(platforms))]
+        parts = [_plate_wrench(platforms[k], k, path, rot, unloaded_n, notes, flipped[k])
+                 for k in range(len(platforms))]
         n = parts[0][0].shape[0]
         plates = tuple(FootWrench(force=f, point=p, torque=t) for f, p, t, *_ in parts)
         corners = tuple(c for *_, c in parts)

@@ -52,7 +52,8 @@ from pathlib import Path
 from gaitfd.errors import UserError
 from gaitfd.io.c3d import AXIS_MAPS, read_c3d
 from gaitfd.io.data import ForceData, MarkerData
-from gaitfd.io.external_loads import ForceColumns, load_forces, read_external_loads
+from gaitfd.io.external_loads import ForceColumns, read_external_loads
+from gaitfd.io.force_table import load_forces
 from gaitfd.io.sto import read_sto, read_text_file
 from gaitfd.io.toml_checks import Checker, table
 from gaitfd.io.trc import read_trc
@@ -85,7 +86,7 @@ class TrialSpec:
     up axis ("auto", "z", "y");
     forces_file None when the forces come from the markers' C3D; for .mot/.sto forces one of
     external_loads / force_columns, or neither (the columns' names say the feet, or are plates:
-    :func:`gaitfd.io.external_loads.load_forces`); plate_feet: 0-based plates per foot (C3D) or
+    :func:`gaitfd.io.force_table.load_forces`); plate_feet: 0-based plates per foot (C3D) or
     None (default order r, l); treadmill_speed_mps None = auto, 0 = overground; window_start_s /
     window_end_s s or None = auto; lowpass_hz Hz.
     """

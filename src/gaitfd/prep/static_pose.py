@@ -54,7 +54,8 @@ def foot_flat_frame(md: MarkerData, heel: Iterable[str], toe: Iterable[str], usa
 
 
 def static_from_motion(md: MarkerData, feet: dict[str, tuple[list[str], list[str]]],
-                       left_markers: Iterable[str], usable: np.ndarray | None = None) -> tuple[MarkerData, dict[str, float]]:
+                       left_markers: Iterable[str],
+                       usable: np.ndarray | None = None) -> tuple[MarkerData, dict[str, float]]:
     """A one-frame static pose from the walk ``md``. ``feet[foot]`` = (heel markers, toe markers);
     ``left_markers``: the markers taken from the left foot-flat frame; ``usable`` (n,) bool: the
     frames to choose from (``facing_forward``: a walk that turns, around a circuit, has foot-flat
