@@ -33,7 +33,7 @@ from .prep.window import SIDE, choose_window, foot_down
 
 
 SOLE_SHIFT_WARN_M = 0.015  # a sole moved more than this by the walk's foot-flat frames is warned about
-TRAVEL_MPS = 0.3  # a pelvis travelling faster than this (median horizontal speed, m/s) walks overground
+TRAVEL_MPS = 0.3  # a pelvis travelling faster than this (``travel_speed``, m/s) walks overground
 
 # the coordinates each segment's landmarks drive (fixed at neutral when they are missing)
 _SEGMENT_COORD = {

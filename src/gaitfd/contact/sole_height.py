@@ -9,17 +9,19 @@ the walk puts them millimetres to centimetres off the ground in the walk: the mo
 lands early or late and carries the wrong load. Here, per foot, the frames of the walk where the
 plate carries at least ``LOAD_BW`` body weight and the foot turns slower than ``FLAT_RADPS`` are
 foot-flat frames (at least ``MIN_FLAT_S`` of them: the slowest-turning loaded frames up to
-``FLAT_MAX_RADPS`` make up the rest); in them the heel and the toe point must sit at the depth that the contact law
-(Table 1) needs to carry the median load on a flat sole of the foot's length. Each point is moved
-along the foot's ȳ axis by its median height error there.
+``FLAT_MAX_RADPS`` make up the rest); in them the heel and the toe point must sit at the depth
+that the contact law (Table 1) needs to carry the median load on a flat sole of the foot's length.
+Each point is moved along the foot's ȳ axis by its median height error there (not to within
+``ANKLE_CLEAR_M`` of the ankle).
 
 The heel's rounding (``heels_from_strikes``): the heel point lies under the heel marker, at the back
 of the calcaneus; a shoe's heel is rounded, so at a heel strike (foot dorsiflexed by u) the model's
 heel end reaches the ground well before the shoe does (8–19 mm deep at the plates' first load on
-the development corpus, 30–80 ms early). Per foot, at each measured heel strike with u > STRIKE_MIN_RAD
-the heel end's depth d below the ground is read; if their median is HEEL_MIN_DEPTH_M or more, the sole is raised by r(s) = 2d (1 − s/c)² over
-c = (4 − √8) d / sin u from its heel end (s along x̄), the parabola that just touches the ground at
-that heel strike (its lowest point, y_heel + s sin u + r(s), is 0), median over the strikes.
+the development corpus, 30–80 ms early). Per foot, at each measured heel strike with
+u > STRIKE_MIN_RAD the heel end's depth d below the ground is read; if their median is
+HEEL_MIN_DEPTH_M or more, the sole is raised by r(s) = 2d (1 − s/c)² over c = (4 − √8) d / sin u
+from its heel end (s along x̄), the parabola that just touches the ground at that heel strike (its
+lowest point, y_heel + s sin u + r(s), is 0), median over the strikes.
 """
 
 from __future__ import annotations
