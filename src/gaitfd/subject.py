@@ -15,9 +15,9 @@ from .io.data import MarkerData, turned_markers
 from .io.trial import Trial
 from .model import ik
 from .model.landmarks import fill_from_clusters, motion_landmarks, static_landmarks
+from .model.marker_checks import check_marker_data, upright
 from .model.markers import (
-    MarkerMap, check_marker_data, choose_marker_map, load_marker_map, match_marker_case,
-    missing_segments, resolve_marker_map, upright,
+    MarkerMap, choose_marker_map, load_marker_map, match_marker_case, missing_segments, resolve_marker_map,
 )
 from .model.scaling import asymmetry_notes, build_subject_model, foot_landmark_locals
 from .model.segments import Model

@@ -517,7 +517,7 @@ def test_the_pelvis_above_the_feet_is_judged_frame_by_frame():
     """An 8 m walk (a C3D, y up as its reader turns it) whose pelvis markers are seen in its first half and its foot
     markers in its second (one-sided camera views, as Codamotion's): medians per marker group
     differ by 4 m along the walk; the frames that see both say the pelvis is 0.9 m above."""
-    from gaitfd.model.markers import upright
+    from gaitfd.model.marker_checks import upright
 
     n = 200
     x = np.linspace(0.0, 8.0, n)[:, None]
