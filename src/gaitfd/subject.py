@@ -28,12 +28,11 @@ from .prep.plates import assign_plates
 from .prep.prepare import PreparedForces, prepare_forces
 from .prep.signal import SplineTrajectory, lowpass
 from .prep.static_pose import facing_forward, static_from_motion
-from .prep.treadmill import to_overground
+from .prep.treadmill import to_overground, travel_speed
 from .prep.window import SIDE, choose_window, foot_down
 
 
 SOLE_SHIFT_WARN_M = 0.015  # a sole moved more than this by the walk's foot-flat frames is warned about
-TRAVEL_MPS = 0.3  # a pelvis travelling faster than this (``travel_speed``, m/s) walks overground
 
 # the coordinates each segment's landmarks drive (fixed at neutral when they are missing)
 _SEGMENT_COORD = {
@@ -149,6 +148,7 @@ class CheckedInputs:
     inputs: dict = field(default_factory=dict)
     notes: tuple[str, ...] = ()
     info: tuple[str, ...] = ()
+    facing: np.ndarray | None = None    # (n,) bool: the motion frames whose pelvis faces the walk (static_pose)
 
 
 def _static_names(lm) -> list[str]:
@@ -205,24 +205,6 @@ def _orient(mmap, markers, static, forces):
     return markers, static, forces, info
 
 
-def travel_speed(mmap: MarkerMap, md: MarkerData, over_s: float = 1.0) -> float:
-    """The pelvis markers' median horizontal travel over ``over_s`` (at most half the record), per
-    second (m/s): its sway averages out, ≈ 0 on a treadmill (the shipped walk: 0.0x), the walking
-    speed overground, round a circuit too. Overground the belt-speed estimate from the stance feet
-    is not needed (a sprint's rolling stance feet read as a belt at −0.6 m/s)."""
-    right, left = _side_markers(mmap)
-    idx = [md.index(n) for n in dict.fromkeys((*right, *left)) if n in md.names]
-    if not idx or len(md.time) < 3:
-        return 0.0
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        centre = np.nanmean(md.xyz[:, idx, :], axis=1)[:, [0, 2]]
-    k = max(1, int(round(min(over_s, 0.5 * (md.time[-1] - md.time[0])) * md.rate_hz)))
-    step = np.linalg.norm(centre[k:] - centre[:-k], axis=1) / (md.time[k:] - md.time[:-k])
-    step = step[np.isfinite(step)]
-    return float(np.median(step)) if step.size else 0.0
-
-
 def _foot_points(mlm: dict[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
     return {f: {k: mlm[f"{f}_{k}"] for k in ("ankle", "heel", "toe") if f"{f}_{k}" in mlm} for f in "rl"}
 
@@ -269,7 +251,8 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     # (a window given in the trial file outside the span is told the span by its own error)
     given = spec.window_start_s is not None and spec.window_end_s is not None
     span_note = notes[-1] if len(notes) > n_notes and not given else ""
-    facing = facing_forward(markers, *_side_markers(mmap))
+    pelvis_r, pelvis_l = _side_markers(mmap)
+    facing = facing_forward(markers, pelvis_r, pelvis_l)
     from_walk = static is None
     if from_walk:
         feet = _foot_marker_names(mmap)
@@ -297,13 +280,10 @@ def check_inputs(trial: Trial) -> CheckedInputs:
                          f"(CoP {c.distance_m * 100:.0f} cm from it, {c.other_distance_m * 100:.0f} cm from the other)"
                          + (f"; both feet on it from {c.shared_from_s:.3f} s" if c.shared_from_s is not None else ""))
     speed = "auto" if spec.treadmill_speed_mps is None else spec.treadmill_speed_mps
-    if speed == "auto":
-        inputs["pelvis_speed_mps"] = travel_speed(mmap, markers)
-        if inputs["pelvis_speed_mps"] > TRAVEL_MPS:
-            speed = 0.0      # the subject travels: overground
+    inputs["pelvis_speed_mps"] = travel_speed(markers.time, markers.mean([*pelvis_r, *pelvis_l]))
     # the rear foot stands still in mid-stance (the toe tip rolls with the shoe)
     foot_x = {f: np.column_stack([p[k][:, 0] for k in ("heel", "ankle") if k in p]) for f, p in points.items()}
-    forces = prepare_forces(raw_forces, markers, speed, foot_x=foot_x)
+    forces = prepare_forces(raw_forces, markers, speed, foot_x=foot_x, travel_mps=inputs["pelvis_speed_mps"])
     try:
         window, choice, auto = _window(trial, forces, markers, marker_span, points)
         inputs["window"] = {"start_s": window[0], "end_s": window[1],
@@ -327,7 +307,7 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     info.append(f"window {window[0]:.3f}–{window[1]:.3f} s: {inputs['window']['reason']}")
     for n in notes:
         warnings.warn(n)
-    return CheckedInputs(mmap, markers, static, slm, mlm, forces, window, inputs, tuple(notes), tuple(info))
+    return CheckedInputs(mmap, markers, static, slm, mlm, forces, window, inputs, tuple(notes), tuple(info), facing)
 
 
 def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subject:
@@ -380,7 +360,7 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     z_f = lowpass(z_ik, markers.rate_hz, spec.lowpass_hz, axis=0)
     motion = SplineTrajectory(t, z_f)
     fy = {f: np.nan_to_num(np.interp(t, forces.time, forces.feet[f][:, 1], left=0.0, right=0.0)) for f in forces.feet}
-    model, ends, sole_report = soles_from_walk(model, t, z_f, fy, facing_forward(markers, *_side_markers(mmap)))
+    model, ends, sole_report = soles_from_walk(model, t, z_f, fy, c.facing)
     inputs = {**c.inputs, **sole_report}
     for f, r in sole_report["soles_from_stance"].items():
         if r["moved"] and max(abs(r["heel_shift_m"]), abs(r["toe_shift_m"])) > SOLE_SHIFT_WARN_M:

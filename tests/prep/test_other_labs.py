@@ -307,24 +307,20 @@ def test_a_gap_too_long_to_fill_leaves_the_longer_side(tmp_path):
                      "using the longest stretch with all of them, t = 1.300–2.990 s"]
 
 
-def test_a_subject_who_travels_walks_overground(tmp_path):
+def test_a_subject_who_travels_walks_overground():
     """The pelvis's travel over a second, per second: a treadmill walker's sways about a point
     (≈ 0), an overground walker's and a sprinter's is their speed; `gaitfd` then takes the walk as
     overground without estimating a belt from the stance feet (a sprint's read −0.6 m/s)."""
-    from gaitfd.model.markers import load_marker_map
-    from gaitfd.subject import TRAVEL_MPS, travel_speed
+    from gaitfd.prep.prepare import TRAVEL_MPS
+    from gaitfd.prep.treadmill import travel_speed
 
-    path = tmp_path / "map.toml"
-    path.write_text("\n".join(
-        f'[landmarks.{s}_hip]\nstatic = {{method = "harrington", side = "{s}", asis = ["RASI", "LASI"], '
-        f'psis = ["RPSI", "LPSI"]}}\nclusters = [["RASI", "LASI", "RPSI", "LPSI"]]' for s in "rl") + "\n")
-    mmap = load_marker_map(path)
+    names = ("RASI", "LASI", "RPSI", "LPSI")
     t = np.arange(300) / 100.0
+    sway = np.column_stack([0.02 * np.sin(4 * np.pi * t), 0 * t, 0.03 * np.sin(2 * np.pi * t)])
     for forward, want in ((0.0, 0.0), (1.2, 1.2), (8.0, 8.0)):
-        sway = np.column_stack([0.02 * np.sin(4 * np.pi * t), 0 * t, 0.03 * np.sin(2 * np.pi * t)])
         centre = sway + np.column_stack([forward * t, 0.95 + 0 * t, 0 * t])
         xyz = np.stack([centre + [dx, 0, dz] for dx, dz in ((0.1, 0.12), (0.1, -0.12), (-0.1, 0.05), (-0.1, -0.05))], 1)
-        md = MarkerData(time=t, names=("RASI", "LASI", "RPSI", "LPSI"), xyz=xyz, rate_hz=100.0)
-        assert travel_speed(mmap, md) == pytest.approx(want, abs=0.06)
-    assert travel_speed(mmap, MarkerData(time=t, names=("RASI", "LASI", "RPSI", "LPSI"),
-                                         xyz=np.stack([sway + [0, 0.95, 0]] * 4, 1), rate_hz=100.0)) < TRAVEL_MPS
+        md = MarkerData(time=t, names=names, xyz=xyz, rate_hz=100.0)
+        assert travel_speed(t, md.mean(names)) == pytest.approx(want, abs=0.06)
+    still = MarkerData(time=t, names=names, xyz=np.stack([sway + [0, 0.95, 0]] * 4, 1), rate_hz=100.0)
+    assert travel_speed(t, still.mean(names)) < TRAVEL_MPS

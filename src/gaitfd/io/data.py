@@ -3,6 +3,7 @@ y up, z to the subject's right)."""
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -80,6 +81,18 @@ class MarkerData:
     def marker(self, name: str) -> np.ndarray:
         """(n, 3) trajectory of one marker, m."""
         return self.xyz[:, self.names.index(name), :]
+
+    def mean(self, names) -> np.ndarray:
+        """(n, 3) m the mean of those of the named markers the data have (each counted once), per
+        frame over the ones captured; NaN where none is (or none is in the data)."""
+        idx = [self.names.index(n) for n in dict.fromkeys(names) if n in self.names]
+        if not idx:
+            return np.full((self.xyz.shape[0], 3), np.nan)
+        if len(idx) == 1:
+            return self.xyz[:, idx[0], :]
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # frames where none of them is captured: NaN
+            return np.nanmean(self.xyz[:, idx, :], axis=1)
 
 
 @dataclass(frozen=True)

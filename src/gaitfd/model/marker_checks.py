@@ -5,7 +5,6 @@ which turns a z-up TRC)."""
 from __future__ import annotations
 
 import difflib
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -20,16 +19,9 @@ def _pelvis_over_feet(mmap: MarkerMap, md: MarkerData) -> np.ndarray | None:
     frames where both are seen (None when there are none). Frame by frame: over an 8 m walk whose
     markers are seen in different stretches (Codamotion's one-sided views), medians taken per
     marker group differed by 2 m along the walk, more than the pelvis's height."""
-    def mean_of(names):
-        idx = [md.index(m) for m in dict.fromkeys(names) if m in md.names]
-        if not idx:
-            return np.full((md.xyz.shape[0], 3), np.nan)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)     # frames where none is seen: NaN
-            return np.nanmean(md.xyz[:, idx, :], axis=1)
     lms = mmap.landmarks
-    pelvis = mean_of(m for k in ("r_hip", "l_hip") if k in lms for c in lms[k].clusters for m in c)
-    feet = mean_of(m for k in ("r_heel", "l_heel", "r_toe", "l_toe") if k in lms
+    pelvis = md.mean(m for k in ("r_hip", "l_hip") if k in lms for c in lms[k].clusters for m in c)
+    feet = md.mean(m for k in ("r_heel", "l_heel", "r_toe", "l_toe") if k in lms
                    for m in lms[k].static.get("mid", ()))
     d = pelvis - feet
     both = np.all(np.isfinite(d), axis=1)

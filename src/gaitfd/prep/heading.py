@@ -21,7 +21,6 @@ The rotation R (3, 3) maps a vector of the file to gaitfd's frame: new = R @ old
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -43,15 +42,6 @@ class Heading:
     source: str
 
 
-def _mean_of(md: MarkerData, names: Sequence[str]) -> np.ndarray:
-    idx = [md.names.index(n) for n in names if n in md.names]
-    if not idx:
-        return np.full((len(md.time), 3), np.nan)
-    with np.errstate(invalid="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # frames where none of them is captured: NaN
-        return np.nanmean(md.xyz[:, idx, :], axis=1) if len(idx) > 1 else md.xyz[:, idx[0], :]
-
-
 def _horizontal_unit(v: np.ndarray) -> np.ndarray | None:
     h = np.array([v[0], 0.0, v[2]])
     n = np.linalg.norm(h)
@@ -64,7 +54,7 @@ def find_heading(md: MarkerData, right: Sequence[str], left: Sequence[str], *,
     """The heading of one marker file (y up) from its right/left pelvis markers (names; absent
     ones are skipped) and optional (heel, toe) marker pairs for the sign check."""
     where = str(md.source or "markers")
-    r, l = _mean_of(md, right), _mean_of(md, left)
+    r, l = md.mean(right), md.mean(left)
     lateral = r - l
     ok = np.all(np.isfinite(lateral), axis=1)
     if not ok.any():

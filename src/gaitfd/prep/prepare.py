@@ -35,6 +35,9 @@ DEFAULT_FOOT_MARKERS: Mapping[str, tuple[str, ...]] = MappingProxyType(
 
 #: an "auto" belt speed below this (m/s) is an overground walk (stance feet drift a few cm/s)
 OVERGROUND_MPS = 0.1
+#: a pelvis travelling faster than this (``travel_speed``, m/s) walks overground: no belt is estimated
+#: from the stance feet (a sprint's, rolling through 0.12 s stances, read as a belt at −0.6 m/s)
+TRAVEL_MPS = 0.3
 
 
 @dataclass(frozen=True)
@@ -167,19 +170,23 @@ def prepare_forces(
     on_N: float = 20.0,
     off_N: float = 10.0,
     foot_x: Mapping[str, np.ndarray] | None = None,
+    travel_mps: float | None = None,
 ) -> PreparedForces:
     """Sagittal, overground, ground-at-zero forces with contacts and belt speed.
 
-    ``speed``: "auto" (estimated in mid-stance from ``foot_x[foot]`` (n, k) m, the x of the feet's
-    heel/toe landmarks at the marker times, or else from the ``foot_markers`` of ``markers``), or
-    the belt speed in m/s (0 for overground, then ``markers`` is not needed).
+    ``speed``: "auto" (overground when the pelvis travels, ``travel_mps`` above ``TRAVEL_MPS``;
+    else estimated in mid-stance from ``foot_x[foot]`` (n, k) m, the x of the feet's heel/toe
+    landmarks at the marker times, or else from the ``foot_markers`` of ``markers``), or the belt
+    speed in m/s (0 for overground, then ``markers`` is not needed).
     """
     time = np.asarray(forces.time, dtype=float)
     ground_y = ground_level(forces, on_N)
     t_start, t_end = valid_range(forces)
     raw = {f: sagittal_wrench(fw, ground_y) for f, fw in forces.feet.items()}
     contacts = {f: tuple(contact_intervals(time, w[:, 1], on_N, off_N)) for f, w in raw.items()}
-    if speed == "auto" and foot_x is not None and markers is not None:
+    if speed == "auto" and travel_mps is not None and travel_mps > TRAVEL_MPS:
+        v = 0.0                     # the subject travels: overground
+    elif speed == "auto" and foot_x is not None and markers is not None:
         for f in contacts:
             if f not in foot_x:
                 raise UserError("treadmill.speed_mps", f"no heel/toe landmarks for foot {f!r}",

@@ -9,7 +9,6 @@ foot's frame, and for every other marker the right foot's.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Iterable
 
 import numpy as np
@@ -24,13 +23,8 @@ FACING_COS = np.cos(np.deg2rad(45.0))   # a frame's pelvis faces the walk's +x w
 def facing_forward(md: MarkerData, right: Iterable[str], left: Iterable[str]) -> np.ndarray:
     """(n,) bool: the frames whose pelvis (its right markers less its left ones, x forward, y up,
     z right) faces +x within 45° in the horizontal plane; all frames when none does."""
-    def mean(names):
-        idx = [md.names.index(n) for n in names if n in md.names]
-        return np.nanmean(md.xyz[:, idx, :], axis=1) if idx else np.full((md.xyz.shape[0], 3), np.nan)
-
-    with np.errstate(invalid="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        lat = mean(right) - mean(left)
+    lat = md.mean(right) - md.mean(left)
+    with np.errstate(invalid="ignore"):
         ok = lat[:, 2] > FACING_COS * np.hypot(lat[:, 0], lat[:, 2])    # facing = y × lat = (lat_z, 0, −lat_x)
     return ok if ok.any() else np.ones(len(ok), bool)
 

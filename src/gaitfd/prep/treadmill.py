@@ -60,6 +60,21 @@ def estimate_belt_speed(
     return float(np.median(samples))
 
 
+def travel_speed(time: np.ndarray, centre: np.ndarray, over_s: float = 1.0) -> float:
+    """The median horizontal travel of ``centre`` (n, 3) m (the pelvis, y up) over ``over_s`` s (at
+    most half the record), per second (m/s): its sway averages out, ≈ 0 on a treadmill (the shipped
+    walk: 0.04), the walking speed overground, round a circuit too."""
+    time = np.asarray(time, dtype=float)
+    if time.size < 3:
+        return 0.0
+    rate = (time.size - 1) / (time[-1] - time[0])
+    k = max(1, int(round(min(over_s, 0.5 * (time[-1] - time[0])) * rate)))
+    xz = np.asarray(centre, dtype=float)[:, [0, 2]]
+    step = np.linalg.norm(xz[k:] - xz[:-k], axis=1) / (time[k:] - time[:-k])
+    step = step[np.isfinite(step)]
+    return float(np.median(step)) if step.size else 0.0
+
+
 def to_overground(time: np.ndarray, x: np.ndarray, speed_mps: float, t0: float = 0.0) -> np.ndarray:
     """Overground x (m): x + v·(t − t0). ``x`` is (n,) or (n, ...) with time along axis 0."""
     time = np.asarray(time, dtype=float)
