@@ -275,10 +275,12 @@ def load_forces(mot_path: str | os.PathLike,
         notes.append(f"{path}: the forces are largest along z (a z-up lab): turned into OpenSim's frame, "
                      f"y up ((x, y, z) → (x, z, −y))")
     vertical = "z" if axis == "z" else None
+
+    def checked(w: FootWrench, what: str) -> FootWrench:   # from the names alone: maybe a C3D tool's form
+        return _free_moment_only(_in_si(w, what, path, notes) if from_names else w, what, path, notes)
+
     if plates:
-        wrenches = tuple(_free_moment_only(raw[c.force_identifier] if xml_plates else
-                                           _in_si(raw[c.force_identifier], f"plate {c.force_identifier}", path, notes),
-                                           f"plate {c.force_identifier}", path, notes) for c in plates)
+        wrenches = tuple(checked(raw[c.force_identifier], f"plate {c.force_identifier}") for c in plates)
         why = ("the ExternalLoads file applies several forces to one foot ("
                + ", ".join(f"{c.force_identifier} on {c.body}" for c in plates) + "): read as force plates"
                if xml_plates else "the force columns' names say no side")
@@ -287,10 +289,6 @@ def load_forces(mot_path: str | os.PathLike,
         return ForceData(time=time, feet={}, rate_hz=rate, source=path, plates=wrenches,
                          plate_corners=tuple(_outline(w) for w in wrenches), vertical_axis=vertical,
                          notes=tuple(notes))
-    feet = {foot: raw[cols.force_identifier] for foot, cols in columns.items()}
-    if from_names:
-        feet = {foot: _in_si(w, f"the {'right' if foot == 'r' else 'left'} foot's force", path, notes)
-                for foot, w in feet.items()}
-    feet = {foot: _free_moment_only(w, f"the {'right' if foot == 'r' else 'left'} foot's force", path, notes)
-            for foot, w in feet.items()}
+    feet = {foot: checked(raw[cols.force_identifier], f"the {'right' if foot == 'r' else 'left'} foot's force")
+            for foot, cols in columns.items()}
     return ForceData(time=time, feet=feet, rate_hz=rate, source=path, vertical_axis=vertical, notes=tuple(notes))
