@@ -81,6 +81,15 @@ def trc_blank(path: Path, marker: str, frames: slice = slice(None)) -> None:
     path.write_text("\n".join(lines))
 
 
+def trc_blank_all(path: Path) -> None:
+    """Empty every marker cell of every frame (a file exported with its points unlabelled)."""
+    lines, rows = _trc(path)
+    for i in rows:
+        cells = lines[i].split("\t")
+        lines[i] = "\t".join(cells[:2] + [""] * (len(cells) - 2))
+    path.write_text("\n".join(lines))
+
+
 def trc_rename(path: Path, marker: str, new: str) -> None:
     """Rename a marker in the TRC's name row (so the marker the map needs is absent)."""
     lines, _ = _trc(path)
@@ -231,6 +240,7 @@ CASES = [
          T(lambda t: (trc_z_up(f(WALK)(t)), replace(t, "[markers]", '[markers]\nvertical_axis = "y"'))), WALK),
     Case("map_auto_none_fits",
          T(lambda t: (replace(t, 'map = "opensim-gait"', ""), trc_rename(f(WALK)(t), "R.ASIS", "R.Pelvis.Front"))), WALK),
+    Case("static_no_marker_data", T(lambda t: trc_blank_all(f(STATIC)(t))), STATIC),
     Case("static_cluster_marker_absent",
          T(lambda t: trc_rename(f(STATIC)(t), "R.Thigh.Rear", "R.Thigh.Back")), STATIC),
     # ---- the force file

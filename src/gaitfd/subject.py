@@ -26,6 +26,7 @@ from .prep.marker_span import complete_span, used_span
 from .prep.mass import mass_check
 from .prep.plates import assign_plates
 from .prep.prepare import PreparedForces, prepare_forces
+from .prep.sagittal import ground_level
 from .prep.signal import SplineTrajectory, lowpass
 from .prep.static_pose import facing_forward, static_from_motion
 from .prep.treadmill import to_overground, travel_speed
@@ -160,9 +161,11 @@ def _static_names(lm) -> list[str]:
     return out
 
 
-def _side_markers(mmap: MarkerMap) -> tuple[list[str], list[str]]:
-    """Right and left pelvis markers for the heading: the hip landmarks' ASIS pair (regressions)
-    or their own markers; else every right/left landmark's markers."""
+def _side_markers(mmap: MarkerMap, md: MarkerData, static: MarkerData | None = None) -> tuple[list[str], list[str]]:
+    """Right and left pelvis markers of the file ``md`` for its heading: the hip landmarks' ASIS
+    pair (regressions) or their own markers; a motion without the hips' own markers (virtual hip
+    centres of the static only) gets the hip clusters' markers that sit nearer one hip centre than
+    the other in ``static``; else every right/left landmark's markers."""
     hips = [mmap.landmarks.get(n) for n in ("r_hip", "l_hip")]
     if all(hips):
         st = hips[0].static
@@ -172,11 +175,33 @@ def _side_markers(mmap: MarkerMap) -> tuple[list[str], list[str]]:
                 right.append(st["psis"][0])
                 left.append(st["psis"][1])
             return right, left
-        if st.get("mid") and hips[1].static.get("mid"):
-            return list(st["mid"]), list(hips[1].static["mid"])
+        mids = [list(st.get("mid", ())), list(hips[1].static.get("mid", ()))]
+        if all(mids):
+            if all(m in md.names for m in mids[0] + mids[1]):
+                return mids[0], mids[1]
+            if static is not None:
+                sided = _sided_by_hips(static, mids, {m for h in hips for c in h.clusters for m in c if m in md.names})
+                if sided is not None:
+                    return sided
     right = [m for n, lm in mmap.landmarks.items() if n.startswith("r_") for m in _static_names(lm)]
     left = [m for n, lm in mmap.landmarks.items() if n.startswith("l_") for m in _static_names(lm)]
     return right, left
+
+
+def _sided_by_hips(static: MarkerData, mids, names, margin_m: float = 0.03):
+    """(right, left) of ``names``: those at least ``margin_m`` nearer one hip centre (the mean of
+    the markers ``mids[side]``) than the other in the static pose; None when a side has none."""
+    centres = [static.mean(m) for m in mids]
+    right, left = [], []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # markers absent from the static
+        for m in sorted(names):
+            d = [np.nanmedian(np.linalg.norm(static.mean([m]) - c, axis=1)) for c in centres]
+            if d[0] + margin_m < d[1]:
+                right.append(m)
+            elif d[1] + margin_m < d[0]:
+                left.append(m)
+    return (right, left) if right and left else None
 
 
 def _foot_marker_names(mmap: MarkerMap) -> dict[str, tuple[list[str], list[str]]]:
@@ -190,16 +215,15 @@ def _foot_marker_names(mmap: MarkerMap) -> dict[str, tuple[list[str], list[str]]
 
 def _orient(mmap, markers, static, forces):
     """Rotate each file so that its subject walks/faces +x; returns (markers, static, forces, info)."""
-    right, left = _side_markers(mmap)
     feet = [(h[0], t[0]) for h, t in _foot_marker_names(mmap).values() if h and t]
     info = {}
-    hm = find_heading(markers, right, left)
+    hm = find_heading(markers, *_side_markers(mmap, markers, static))
     markers, forces = turned_markers(markers, hm.R), rotate_forces(forces, hm.R)
     info["motion"] = {"heading_deg": round(hm.angle_deg, 2) + 0.0, "from": hm.source}
     if forces.vertical_axis:
         info["motion"]["vertical_axis"] = forces.vertical_axis
     if static is not None:
-        hs = find_heading(static, right, left, feet=feet)
+        hs = find_heading(static, *_side_markers(mmap, static), feet=feet)
         static = turned_markers(static, hs.R)
         info["static"] = {"heading_deg": round(hs.angle_deg, 2) + 0.0, "from": hs.source}
     return markers, static, forces, info
@@ -251,14 +275,14 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     # (a window given in the trial file outside the span is told the span by its own error)
     given = spec.window_start_s is not None and spec.window_end_s is not None
     span_note = notes[-1] if len(notes) > n_notes and not given else ""
-    pelvis_r, pelvis_l = _side_markers(mmap)
+    pelvis_r, pelvis_l = _side_markers(mmap, markers, static)
     facing = facing_forward(markers, pelvis_r, pelvis_l)
     from_walk = static is None
     if from_walk:
         feet = _foot_marker_names(mmap)
         left = {m for n, lm in mmap.landmarks.items() if n in ("l_ankle", "l_heel", "l_toe")
                 for m in (*_static_names(lm), *(x for c in lm.clusters for x in c))}
-        static, frames = static_from_motion(markers, feet, left, facing)
+        static, frames = static_from_motion(markers, feet, left, facing, ground_level(raw_forces))
         inputs["static_pose"] = {"from": "the walk (no static trial)", "foot_flat_frames_s": frames}
     else:
         inputs["static_pose"] = {"from": str(trial.spec.static_file)}

@@ -61,6 +61,31 @@ def test_static_pose_gets_its_own_heading_from_the_pelvis():
     assert np.all(foot[:, 0] > 0.19) and np.allclose(foot[:, 2], 0.0, atol=1e-12)  # toe ahead of heel
 
 
+def test_virtual_hip_centres_of_the_static_only_side_the_walks_pelvis_markers():
+    """Vicon Nexus writes RHJC / LHJC into its static trial, not into the walks: the walk's
+    heading then comes from the hip clusters' markers, sided by the static's hip centres."""
+    from gaitfd.model.markers import load_marker_map, resolve_marker_map
+    from gaitfd.subject import _side_markers
+
+    PELVIS = {"RASI": [0.10, 1.00, 0.12], "LASI": [0.10, 1.00, -0.12],
+              "RPSI": [-0.06, 1.02, 0.05], "LPSI": [-0.06, 1.02, -0.05]}
+    LEGS = {f"{s}{k}": np.array(v) * [1, 1, sgn] for s, sgn in (("R", 1), ("L", -1)) for k, v in
+            (("KNE", [0.05, 0.52, 0.14]), ("ANK", [0.03, 0.08, 0.11]), ("HEE", [-0.03, 0.04, 0.09]),
+             ("TOE", [0.17, 0.03, 0.09]))}
+    points = {**PELVIS, **LEGS, "RHJC": [0.04, 0.92, 0.08], "LHJC": [0.04, 0.92, -0.08]}
+    static = MarkerData(np.zeros(1), tuple(points), np.array([list(points.values())], float), RATE)
+    walk = _pelvis_walk(90.0)
+    legs = np.broadcast_to(np.array(list(LEGS.values())), (walk.time.size, len(LEGS), 3))
+    xyz = np.concatenate([walk.xyz[:, :2] + [[0.0, 0.02, 0.0]], walk.xyz[:, :2], legs], axis=1)
+    walk = MarkerData(walk.time, ("RPSI", "LPSI", "RASI", "LASI", *LEGS), xyz, RATE)
+    mmap, _ = resolve_marker_map(load_marker_map("plug-in-gait"), static, walk)
+    assert mmap.landmarks["r_hip"].static == {"mid": ["RHJC"]}
+    assert _side_markers(mmap, static) == (["RHJC"], ["LHJC"])
+    right, left = _side_markers(mmap, walk, static)
+    assert (right, left) == (["RASI", "RPSI"], ["LASI", "LPSI"])
+    assert find_heading(walk, right, left).angle_deg == pytest.approx(90.0, abs=1e-6)
+
+
 def test_swapped_sides_are_reported():
     md = _pelvis_walk(0.0, speed=0.0)
     with pytest.raises(UserError, match="point against the pelvis"):
@@ -230,6 +255,22 @@ def test_foot_flat_frame_is_where_heel_and_toe_are_lowest_together():
     xyz[:, 0, 1], xyz[:, 1, 1] = heel, toe
     md = MarkerData(time=t, names=("HEE", "TOE"), xyz=xyz, rate_hz=100.0)
     assert foot_flat_frame(md, ["HEE"], ["TOE"]) == 80  # both at rest, toe lowest at 0.8 s
+
+
+def test_foot_flat_frame_stands_on_the_plates_ground_not_on_a_lower_floor():
+    """c3d.org's Vicon zerowire walk starts on a floor 3–4 cm below its plate: the lowest
+    foot-flat frame put the ankle under the model's ground. Frames with a heel or toe marker
+    below the plates' surface are not a foot on that ground; without a frame above it, all count."""
+    t = np.arange(100) / 100.0
+    low = t < 0.3                                        # the first stance, on the lower floor
+    heel = np.where(low, -0.02, np.where((t > 0.4) & (t < 0.6), 0.10, 0.03))
+    toe = np.where(low, -0.03, 0.025 + 0.001 * np.abs(t - 0.8))
+    xyz = np.zeros((100, 2, 3))
+    xyz[:, 0, 1], xyz[:, 1, 1] = heel, toe
+    md = MarkerData(time=t, names=("HEE", "TOE"), xyz=xyz, rate_hz=100.0)
+    assert foot_flat_frame(md, ["HEE"], ["TOE"]) < 30
+    assert foot_flat_frame(md, ["HEE"], ["TOE"], ground_y=0.0) == 80
+    assert foot_flat_frame(md, ["HEE"], ["TOE"], ground_y=0.2) < 30   # every frame below: all count
 
 
 def test_a_walk_around_a_circuit_takes_its_static_pose_where_the_pelvis_faces_forward():

@@ -49,6 +49,8 @@ from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+
 from gaitfd.errors import UserError
 from gaitfd.io.c3d import AXIS_MAPS, read_c3d
 from gaitfd.io.data import ForceData, MarkerData
@@ -346,6 +348,10 @@ def load_trial(spec: TrialSpec) -> Trial:
             forces = load_forces(spec.forces_file, columns)
     axis = forces.vertical_axis or spec.vertical_axis  # a static trial often has no plates: the walk's axis
     static = _read_markers(spec.static_file, spec, axis) if spec.static_file is not None else None
+    for md in (markers, static):
+        if md is not None and not np.isfinite(md.xyz).any():
+            raise UserError(md.source, f"none of its {len(md.names)} markers is captured in any frame "
+                                       "(every point is empty)")
     spec, lines = _subject_from_c3d(c, spec, [markers, static])
     for ref in (spec.reference_ik, spec.reference_id):  # read at the end of a run: check them now
         if ref is not None:

@@ -43,9 +43,9 @@ def sagittal_wrench(fw: FootWrench, ground_y: float) -> np.ndarray:
 
 def ground_level(forces: ForceData, on_N: float = 20.0) -> float:
     """Height of the ground (m): median point-of-application y over the stance samples (fy ≥
-    ``on_N``) of all feet."""
+    ``on_N``) of all feet (of all plates, before they are handed to the feet)."""
     ys = []
-    for fw in forces.feet.values():
+    for fw in (forces.feet.values() if forces.feet else forces.plates):
         fy = np.asarray(fw.force, dtype=float)[:, 1]
         py = np.asarray(fw.point, dtype=float)[:, 1]
         stance = np.isfinite(py) & (np.nan_to_num(fy, nan=-np.inf) >= on_N)

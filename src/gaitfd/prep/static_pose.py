@@ -29,9 +29,13 @@ def facing_forward(md: MarkerData, right: Iterable[str], left: Iterable[str]) ->
     return ok if ok.any() else np.ones(len(ok), bool)
 
 
-def foot_flat_frame(md: MarkerData, heel: Iterable[str], toe: Iterable[str], usable: np.ndarray | None = None) -> int:
+def foot_flat_frame(md: MarkerData, heel: Iterable[str], toe: Iterable[str], usable: np.ndarray | None = None,
+                    ground_y: float | None = None) -> int:
     """Index of the frame where the mean heel and mean toe markers are together lowest
-    (each measured from its own 5th-percentile height), among the ``usable`` frames (all)."""
+    (each measured from its own 5th-percentile height), among the ``usable`` frames (all) where
+    neither is below ``ground_y`` (m; the plates' surface): a foot standing lower than the plates
+    (a walkway's lower floor at the record's start) does not stand on the model's ground. Where
+    every frame is below it, all usable frames count."""
     def height(names):
         idx = [md.names.index(n) for n in names if n in md.names]
         if not idx:
@@ -43,22 +47,27 @@ def foot_flat_frame(md: MarkerData, heel: Iterable[str], toe: Iterable[str], usa
     ok = np.isfinite(h) & np.isfinite(t) & (True if usable is None else usable)
     if not ok.any():
         raise UserError(str(md.source or "markers"), "no frame with both heel and toe markers")
+    if ground_y is not None:
+        on_ground = ok & (h >= ground_y) & (t >= ground_y)
+        ok = on_ground if on_ground.any() else ok
     score = np.where(ok, (h - np.nanpercentile(h, 5)) + (t - np.nanpercentile(t, 5)), np.inf)
     return int(np.argmin(score))
 
 
 def static_from_motion(md: MarkerData, feet: dict[str, tuple[list[str], list[str]]],
                        left_markers: Iterable[str],
-                       usable: np.ndarray | None = None) -> tuple[MarkerData, dict[str, float]]:
+                       usable: np.ndarray | None = None,
+                       ground_y: float | None = None) -> tuple[MarkerData, dict[str, float]]:
     """A one-frame static pose from the walk ``md``. ``feet[foot]`` = (heel markers, toe markers);
     ``left_markers``: the markers taken from the left foot-flat frame; ``usable`` (n,) bool: the
     frames to choose from (``facing_forward``: a walk that turns, around a circuit, has foot-flat
-    frames facing back). Returns the pose and the frame times used per foot (s)."""
+    frames facing back); ``ground_y`` (m) the plates' surface (:func:`foot_flat_frame`). Returns
+    the pose and the frame times used per foot (s)."""
     if not feet:
         raise UserError(str(md.source or "markers"), "no static trial, and the marker map has no heel and "
                         "toe landmarks to find a foot-flat pose in the walk",
                         "give [markers] static = ..., or add heel/toe landmarks to the map")
-    frames = {f: foot_flat_frame(md, *feet[f], usable) for f in feet}
+    frames = {f: foot_flat_frame(md, *feet[f], usable, ground_y) for f in feet}
     right = frames.get("r", next(iter(frames.values())))
     left = frames.get("l", right)
     xyz = md.xyz[right].copy()
