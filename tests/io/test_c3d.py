@@ -87,11 +87,12 @@ def marker_truth():
 
 
 def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), offsets=None, processing=None,
-              kistler=False):
+              kistler=False, negated=()):
     """The synthetic C3D, its lab turned by ``turn`` (points and plate corners); ``offsets`` (18,)
     added to the analog channels (plates not zeroed); ``processing`` {name: value} PROCESSING
     parameters (as Vicon writes Bodymass, Height); ``kistler``: plate 1 recorded as a Kistler
-    plate (type 3, eight channels) instead of type 2."""
+    plate (type 3, eight channels) instead of type 2; ``negated``: plates whose channels have the
+    opposite sign (before the offsets)."""
     c = ezc3d.c3d()
     c["parameters"]["POINT"]["RATE"]["value"] = np.array([RATE])
     c["parameters"]["POINT"]["LABELS"]["value"] = list(labels)
@@ -106,7 +107,7 @@ def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), off
     c.add_parameter("POINT", "ANGLES", [labels[2]])
     c["parameters"]["ANALOG"]["RATE"]["value"] = np.array([RATE * RATIO])
     names = [("Fx", "Fy", "Fz", "Mx", "My", "Mz")] * 3
-    channels = [raw_channels(k) for k in range(3)]
+    channels = [-raw_channels(k) if k in negated else raw_channels(k) for k in range(3)]
     if offsets is not None:
         channels = [ch + np.asarray(offsets, float)[6 * k:6 * k + 6, None] for k, ch in enumerate(channels)]
     if kistler:
@@ -271,6 +272,25 @@ def test_plates_not_zeroed_lose_their_unloaded_wrench(c3d_file, tmp_path):
     np.testing.assert_allclose(left.point[loaded], ref.point[loaded], atol=1e-5)
     np.testing.assert_allclose(left.torque[loaded], ref.torque[loaded], atol=1e-5)
     np.testing.assert_array_equal(fixed.feet["r"].force, clean.feet["r"].force)  # zeroed: untouched
+
+
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+def test_a_plate_far_off_zero_that_reads_past_zero_loses_its_unloaded_wrench(c3d_file, tmp_path):
+    """c3d.org's TYPE-3.c3d: two plates read ≈ 200 N unloaded and their loads the other way, past
+    zero. A level beyond 150 N counts as unloaded only so (a foot's reaction does not change sign);
+    one that the readings never cross is a load (someone standing), left as it is."""
+    offsets = np.zeros(18)
+    offsets[6:12] = [0.0, 0.0, -250.0, 0.0, 0.0, 0.0]
+    feet = {"r": [0, 2], "l": 1}
+    _, ref = read_c3d(c3d_file, plate_feet=feet)
+    _, got = read_c3d(write_c3d(tmp_path / "offset.c3d", offsets=offsets, negated=(1,)), plate_feet=feet)
+    assert got.notes == ("offset.c3d: force platform 1 reads 250 N while unloaded (not zeroed): "
+                         "its unloaded wrench is subtracted",)
+    np.testing.assert_allclose(got.feet["l"].force, ref.feet["l"].force, atol=1e-3)
+    loaded = ref.feet["l"].force[:, 1] > 50.0
+    np.testing.assert_allclose(got.feet["l"].point[loaded], ref.feet["l"].point[loaded], atol=1e-5)
+    _, same_sign = read_c3d(write_c3d(tmp_path / "standing.c3d", offsets=offsets), plate_feet=feet)
+    assert same_sign.notes == ()    # 250 N more, never crossing zero: a load, not an offset
 
 
 @pytest.mark.filterwarnings("ignore:.*LHEE")

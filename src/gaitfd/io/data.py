@@ -167,12 +167,15 @@ def cop_on_surface(force: np.ndarray, moment: np.ndarray, centre: np.ndarray, un
 
 
 BASELINE_BAND_N = 5.0  # N: a plate's unloaded samples lie this close to its unloaded level
+OFFSET_MAX_N = 150.0   # N: a quiet level further from zero is a load, unless the plate reads past zero by as much
 
 
 def unloaded_baseline(fy: np.ndarray) -> float | None:
     """The vertical force (N) a plate reads while unloaded, when it is not zeroed: the level of its
     largest quiet cluster (1 N bins, at least 10 % of the samples within ``BASELINE_BAND_N``) when
-    that is 3–150 N from zero; None for a zeroed plate or one never unloaded."""
+    that is 3–150 N from zero, or further when the plate also reads more than 150 N of the other
+    sign (a foot's reaction does not change sign: such a level is no one standing on the plate);
+    None for a zeroed plate or one never unloaded."""
     fy = fy[np.isfinite(fy)]
     if fy.size < 10 or np.ptp(fy) < 1.0:
         return None
@@ -182,7 +185,9 @@ def unloaded_baseline(fy: np.ndarray) -> float | None:
     if quiet.mean() < 0.1:
         return None
     level = float(np.median(fy[quiet]))
-    return level if 3.0 <= abs(level) <= 150.0 else None
+    if 3.0 <= abs(level) <= OFFSET_MAX_N or (abs(level) > OFFSET_MAX_N and np.min(np.sign(level) * fy) < -OFFSET_MAX_N):
+        return level
+    return None
 
 
 def without_unloaded_wrench(force: np.ndarray, moment: np.ndarray, baseline: float) -> tuple:
