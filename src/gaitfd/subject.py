@@ -15,6 +15,7 @@ from .io.data import MarkerData, turned_markers
 from .io.trial import Trial
 from .model import ik
 from .model.landmarks import fill_from_clusters, motion_landmarks, static_landmarks
+from .model.map_roles import foot_markers, pelvis_sides, static_names
 from .model.marker_checks import check_marker_data, upright
 from .model.markers import (
     MarkerMap, choose_marker_map, load_marker_map, match_marker_case, missing_segments, resolve_marker_map,
@@ -152,78 +153,17 @@ class CheckedInputs:
     facing: np.ndarray | None = None    # (n,) bool: the motion frames whose pelvis faces the walk (static_pose)
 
 
-def _static_names(lm) -> list[str]:
-    """The markers that define a landmark in the static pose (every marker list of its spec)."""
-    out = []
-    for key, value in lm.static.items():
-        if key != "coefficients" and isinstance(value, (list, tuple)):
-            out.extend(v for v in value if isinstance(v, str))
-    return out
-
-
-def _side_markers(mmap: MarkerMap, md: MarkerData, static: MarkerData | None = None) -> tuple[list[str], list[str]]:
-    """Right and left pelvis markers of the file ``md`` for its heading: the hip landmarks' ASIS
-    pair (regressions) or their own markers; a motion without the hips' own markers (virtual hip
-    centres of the static only) gets the hip clusters' markers that sit nearer one hip centre than
-    the other in ``static``; else every right/left landmark's markers."""
-    hips = [mmap.landmarks.get(n) for n in ("r_hip", "l_hip")]
-    if all(hips):
-        st = hips[0].static
-        if "asis" in st and len(st["asis"]) == 2:
-            right, left = [st["asis"][0]], [st["asis"][1]]
-            if len(st.get("psis", ())) == 2:
-                right.append(st["psis"][0])
-                left.append(st["psis"][1])
-            return right, left
-        mids = [list(st.get("mid", ())), list(hips[1].static.get("mid", ()))]
-        if all(mids):
-            if all(m in md.names for m in mids[0] + mids[1]):
-                return mids[0], mids[1]
-            if static is not None:
-                sided = _sided_by_hips(static, mids, {m for h in hips for c in h.clusters for m in c if m in md.names})
-                if sided is not None:
-                    return sided
-    right = [m for n, lm in mmap.landmarks.items() if n.startswith("r_") for m in _static_names(lm)]
-    left = [m for n, lm in mmap.landmarks.items() if n.startswith("l_") for m in _static_names(lm)]
-    return right, left
-
-
-def _sided_by_hips(static: MarkerData, mids, names, margin_m: float = 0.03):
-    """(right, left) of ``names``: those at least ``margin_m`` nearer one hip centre (the mean of
-    the markers ``mids[side]``) than the other in the static pose; None when a side has none."""
-    centres = [static.mean(m) for m in mids]
-    right, left = [], []
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # markers absent from the static
-        for m in sorted(names):
-            d = [np.nanmedian(np.linalg.norm(static.mean([m]) - c, axis=1)) for c in centres]
-            if d[0] + margin_m < d[1]:
-                right.append(m)
-            elif d[1] + margin_m < d[0]:
-                left.append(m)
-    return (right, left) if right and left else None
-
-
-def _foot_marker_names(mmap: MarkerMap) -> dict[str, tuple[list[str], list[str]]]:
-    out = {}
-    for f in "rl":
-        heel, toe = mmap.landmarks.get(f"{f}_heel"), mmap.landmarks.get(f"{f}_toe")
-        if heel is not None and toe is not None:
-            out[f] = (_static_names(heel), _static_names(toe))
-    return out
-
-
 def _orient(mmap, markers, static, forces):
     """Rotate each file so that its subject walks/faces +x; returns (markers, static, forces, info)."""
-    feet = [(h[0], t[0]) for h, t in _foot_marker_names(mmap).values() if h and t]
+    feet = [(h[0], t[0]) for h, t in foot_markers(mmap).values() if h and t]
     info = {}
-    hm = find_heading(markers, *_side_markers(mmap, markers, static))
+    hm = find_heading(markers, *pelvis_sides(mmap, markers, static))
     markers, forces = turned_markers(markers, hm.R), rotate_forces(forces, hm.R)
     info["motion"] = {"heading_deg": round(hm.angle_deg, 2) + 0.0, "from": hm.source}
     if forces.vertical_axis:
         info["motion"]["vertical_axis"] = forces.vertical_axis
     if static is not None:
-        hs = find_heading(static, *_side_markers(mmap, static), feet=feet)
+        hs = find_heading(static, *pelvis_sides(mmap, static), feet=feet)
         static = turned_markers(static, hs.R)
         info["static"] = {"heading_deg": round(hs.angle_deg, 2) + 0.0, "from": hs.source}
     return markers, static, forces, info
@@ -275,13 +215,13 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     # (a window given in the trial file outside the span is told the span by its own error)
     given = spec.window_start_s is not None and spec.window_end_s is not None
     span_note = notes[-1] if len(notes) > n_notes and not given else ""
-    pelvis_r, pelvis_l = _side_markers(mmap, markers, static)
+    pelvis_r, pelvis_l = pelvis_sides(mmap, markers, static)
     facing = facing_forward(markers, pelvis_r, pelvis_l)
     from_walk = static is None
     if from_walk:
-        feet = _foot_marker_names(mmap)
+        feet = foot_markers(mmap)
         left = {m for n, lm in mmap.landmarks.items() if n in ("l_ankle", "l_heel", "l_toe")
-                for m in (*_static_names(lm), *(x for c in lm.clusters for x in c))}
+                for m in (*static_names(lm), *(x for c in lm.clusters for x in c))}
         static, frames = static_from_motion(markers, feet, left, facing, ground_level(raw_forces))
         inputs["static_pose"] = {"from": "the walk (no static trial)", "foot_flat_frames_s": frames}
     else:

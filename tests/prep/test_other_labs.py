@@ -65,7 +65,7 @@ def test_virtual_hip_centres_of_the_static_only_side_the_walks_pelvis_markers():
     """Vicon Nexus writes RHJC / LHJC into its static trial, not into the walks: the walk's
     heading then comes from the hip clusters' markers, sided by the static's hip centres."""
     from gaitfd.model.markers import load_marker_map, resolve_marker_map
-    from gaitfd.subject import _side_markers
+    from gaitfd.model.map_roles import pelvis_sides
 
     PELVIS = {"RASI": [0.10, 1.00, 0.12], "LASI": [0.10, 1.00, -0.12],
               "RPSI": [-0.06, 1.02, 0.05], "LPSI": [-0.06, 1.02, -0.05]}
@@ -80,8 +80,8 @@ def test_virtual_hip_centres_of_the_static_only_side_the_walks_pelvis_markers():
     walk = MarkerData(walk.time, ("RPSI", "LPSI", "RASI", "LASI", *LEGS), xyz, RATE)
     mmap, _ = resolve_marker_map(load_marker_map("plug-in-gait"), static, walk)
     assert mmap.landmarks["r_hip"].static == {"mid": ["RHJC"]}
-    assert _side_markers(mmap, static) == (["RHJC"], ["LHJC"])
-    right, left = _side_markers(mmap, walk, static)
+    assert pelvis_sides(mmap, static) == (["RHJC"], ["LHJC"])
+    right, left = pelvis_sides(mmap, walk, static)
     assert (right, left) == (["RASI", "RPSI"], ["LASI", "LPSI"])
     assert find_heading(walk, right, left).angle_deg == pytest.approx(90.0, abs=1e-6)
 

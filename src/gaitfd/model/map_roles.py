@@ -1,0 +1,72 @@
+"""The markers a resolved marker map gives each role in a marker file: the pelvis's right and left
+sides (for the heading and the facing frames), each foot's heel and toe markers."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from gaitfd.io.data import MarkerData
+from gaitfd.model.markers import MarkerMap
+
+
+def static_names(lm) -> list[str]:
+    """The markers that define a landmark in the static pose (every marker list of its spec)."""
+    out = []
+    for key, value in lm.static.items():
+        if key != "coefficients" and isinstance(value, (list, tuple)):
+            out.extend(v for v in value if isinstance(v, str))
+    return out
+
+
+def pelvis_sides(mmap: MarkerMap, md: MarkerData, static: MarkerData | None = None) -> tuple[list[str], list[str]]:
+    """Right and left pelvis markers of the file ``md`` for its heading: the hip landmarks' ASIS
+    pair (regressions) or their own markers; a motion without the hips' own markers (virtual hip
+    centres of the static only) gets the hip clusters' markers that sit nearer one hip centre than
+    the other in ``static``; else every right/left landmark's markers."""
+    hips = [mmap.landmarks.get(n) for n in ("r_hip", "l_hip")]
+    if all(hips):
+        st = hips[0].static
+        if "asis" in st and len(st["asis"]) == 2:
+            right, left = [st["asis"][0]], [st["asis"][1]]
+            if len(st.get("psis", ())) == 2:
+                right.append(st["psis"][0])
+                left.append(st["psis"][1])
+            return right, left
+        mids = [list(st.get("mid", ())), list(hips[1].static.get("mid", ()))]
+        if all(mids):
+            if all(m in md.names for m in mids[0] + mids[1]):
+                return mids[0], mids[1]
+            if static is not None:
+                sided = _sided_by_hips(static, mids, {m for h in hips for c in h.clusters for m in c if m in md.names})
+                if sided is not None:
+                    return sided
+    right = [m for n, lm in mmap.landmarks.items() if n.startswith("r_") for m in static_names(lm)]
+    left = [m for n, lm in mmap.landmarks.items() if n.startswith("l_") for m in static_names(lm)]
+    return right, left
+
+
+def _sided_by_hips(static: MarkerData, mids, names, margin_m: float = 0.03):
+    """(right, left) of ``names``: those at least ``margin_m`` nearer one hip centre (the mean of
+    the markers ``mids[side]``) than the other in the static pose; None when a side has none."""
+    centres = [static.mean(m) for m in mids]
+    right, left = [], []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # markers absent from the static
+        for m in sorted(names):
+            d = [np.nanmedian(np.linalg.norm(static.mean([m]) - c, axis=1)) for c in centres]
+            if d[0] + margin_m < d[1]:
+                right.append(m)
+            elif d[1] + margin_m < d[0]:
+                left.append(m)
+    return (right, left) if right and left else None
+
+
+def foot_markers(mmap: MarkerMap) -> dict[str, tuple[list[str], list[str]]]:
+    out = {}
+    for f in "rl":
+        heel, toe = mmap.landmarks.get(f"{f}_heel"), mmap.landmarks.get(f"{f}_toe")
+        if heel is not None and toe is not None:
+            out[f] = (static_names(heel), static_names(toe))
+    return out
