@@ -84,6 +84,9 @@ def test_virtual_hip_centres_of_the_static_only_side_the_walks_pelvis_markers():
     right, left = pelvis_sides(mmap, walk, static)
     assert (right, left) == (["RASI", "RPSI"], ["LASI", "LPSI"])
     assert find_heading(walk, right, left).angle_deg == pytest.approx(90.0, abs=1e-6)
+    empty = np.full((walk.time.size, 2, 3), np.nan)       # the labels written, never captured
+    walk = MarkerData(walk.time, (*walk.names, "RHJC", "LHJC"), np.concatenate([walk.xyz, empty], axis=1), RATE)
+    assert pelvis_sides(mmap, walk, static) == (right, left)
 
 
 def test_swapped_sides_are_reported():

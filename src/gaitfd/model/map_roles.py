@@ -22,8 +22,8 @@ def static_names(lm) -> list[str]:
 
 def pelvis_sides(mmap: MarkerMap, md: MarkerData, static: MarkerData | None = None) -> tuple[list[str], list[str]]:
     """Right and left pelvis markers of the file ``md`` for its heading: the hip landmarks' ASIS
-    pair (regressions) or their own markers; a motion without the hips' own markers (virtual hip
-    centres of the static only) gets the hip clusters' markers that sit nearer one hip centre than
+    pair (regressions) or their own markers; a motion without the hips' own markers in any frame
+    (virtual hip centres of the static only) gets the hip clusters' markers that sit nearer one hip centre than
     the other in ``static``; else every right/left landmark's markers."""
     hips = [mmap.landmarks.get(n) for n in ("r_hip", "l_hip")]
     if all(hips):
@@ -36,7 +36,8 @@ def pelvis_sides(mmap: MarkerMap, md: MarkerData, static: MarkerData | None = No
             return right, left
         mids = [list(st.get("mid", ())), list(hips[1].static.get("mid", ()))]
         if all(mids):
-            if all(m in md.names for m in mids[0] + mids[1]):
+            lateral = md.mean(mids[0]) - md.mean(mids[1])
+            if np.isfinite(lateral).all(axis=1).any():       # both hip centres seen in some frame
                 return mids[0], mids[1]
             if static is not None:
                 sided = _sided_by_hips(static, mids, {m for h in hips for c in h.clusters for m in c if m in md.names})
@@ -64,6 +65,7 @@ def _sided_by_hips(static: MarkerData, mids, names, margin_m: float = 0.03):
 
 
 def foot_markers(mmap: MarkerMap) -> dict[str, tuple[list[str], list[str]]]:
+    """Per foot ("r", "l"), its heel landmark's and toe landmark's static markers."""
     out = {}
     for f in "rl":
         heel, toe = mmap.landmarks.get(f"{f}_heel"), mmap.landmarks.get(f"{f}_toe")
