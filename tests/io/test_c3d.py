@@ -46,15 +46,16 @@ def true_wrench(k):
     return force, cop, torque, centre
 
 
-def raw_channels(k):
-    """(6, N_AN) Fx Fy Fz Mx My Mz in the plate frame as a type-2 plate records them."""
+def raw_channels(k, origin=ORIGIN):
+    """(6, N_AN) Fx Fy Fz Mx My Mz in the plate frame as a type-2 plate records them, its
+    transducer at ``origin`` (mm, transducer → surface centre, plate frame)."""
     _, rot, on_plate, _ = PLATES[k]
     force, cop, torque, centre = true_wrench(k)
     sign = -1.0 if on_plate else 1.0
     f_lab, t_lab = sign * force, sign * torque
     m_centre = np.cross(cop - centre, f_lab) + t_lab
     f_p, m_p = f_lab @ rot, m_centre @ rot  # lab → plate: R^T v
-    m_raw = m_p - np.cross(f_p, ORIGIN)  # ezc3d adds f × origin
+    m_raw = m_p - np.cross(f_p, origin)  # ezc3d adds f × origin
     return np.vstack([f_p.T, m_raw.T])
 
 
@@ -87,12 +88,13 @@ def marker_truth():
 
 
 def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), offsets=None, processing=None,
-              kistler=False, negated=()):
+              kistler=False, negated=(), reversed_origins=None):
     """The synthetic C3D, its lab turned by ``turn`` (points and plate corners); ``offsets`` (18,)
     added to the analog channels (plates not zeroed); ``processing`` {name: value} PROCESSING
     parameters (as Vicon writes Bodymass, Height); ``kistler``: plate 1 recorded as a Kistler
     plate (type 3, eight channels) instead of type 2; ``negated``: plates whose channels have the
-    opposite sign (before the offsets)."""
+    opposite sign (before the offsets); ``reversed_origins`` {plate: origin (3,) mm}: that plate's
+    transducer sits at ``origin`` and the file states its x, y offsets the other way round."""
     c = ezc3d.c3d()
     c["parameters"]["POINT"]["RATE"]["value"] = np.array([RATE])
     c["parameters"]["POINT"]["LABELS"]["value"] = list(labels)
@@ -107,7 +109,9 @@ def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), off
     c.add_parameter("POINT", "ANGLES", [labels[2]])
     c["parameters"]["ANALOG"]["RATE"]["value"] = np.array([RATE * RATIO])
     names = [("Fx", "Fy", "Fz", "Mx", "My", "Mz")] * 3
-    channels = [-raw_channels(k) if k in negated else raw_channels(k) for k in range(3)]
+    reversed_origins = reversed_origins or {}
+    channels = [raw_channels(k, np.asarray(reversed_origins.get(k, ORIGIN), float)) for k in range(3)]
+    channels = [-ch if k in negated else ch for k, ch in enumerate(channels)]
     if offsets is not None:
         channels = [ch + np.asarray(offsets, float)[6 * k:6 * k + 6, None] for k, ch in enumerate(channels)]
     if kistler:
@@ -128,6 +132,8 @@ def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), off
         channel[:len(names[k]), k] = np.arange(first[k], first[k + 1]) + 1
     if kistler:
         origin[:2, 1] = KISTLER_AB
+    for k, o in reversed_origins.items():
+        origin[:, k] = np.asarray(o, float) * [-1.0, -1.0, 1.0]
     c.add_parameter("FORCE_PLATFORM", "ORIGIN", origin)
     int_param(c, "FORCE_PLATFORM", "CHANNEL", channel)
     c.add_parameter("FORCE_PLATFORM", "CAL_MATRIX", np.zeros((6, 6, 3)))
@@ -291,6 +297,27 @@ def test_a_plate_far_off_zero_that_reads_past_zero_loses_its_unloaded_wrench(c3d
     np.testing.assert_allclose(got.feet["l"].point[loaded], ref.feet["l"].point[loaded], atol=1e-5)
     _, same_sign = read_c3d(write_c3d(tmp_path / "standing.c3d", offsets=offsets), plate_feet=feet)
     assert same_sign.notes == ()    # 250 N more, never crossing zero: a load, not an offset
+
+
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+def test_a_plate_stating_its_origin_the_other_way_round_is_read_so(c3d_file, tmp_path):
+    """rtosim's split-belt treadmill C3D states each belt's ORIGIN (transducer near a corner, 0.8 m
+    from the surface centre) the other way round: ezc3d's centres of pressure fell 1.6 m from the
+    feet, off the plates. A plate whose centre of pressure lies off it, and on it with ORIGIN
+    reversed, is read so; a plate whose stated ORIGIN keeps it on the plate is left alone."""
+    feet = {"r": [0, 2], "l": 1}
+    _, ref = read_c3d(c3d_file, plate_feet=feet)
+    far = write_c3d(tmp_path / "treadmill.c3d", reversed_origins={1: [-400.0, 250.0, -40.0]})
+    _, got = read_c3d(far, plate_feet=feet)
+    assert len(got.notes) == 1 and "force platform 1's centre of pressure lies off the plate in 100 %" in got.notes[0]
+    left, truth = got.feet["l"], ref.feet["l"]
+    np.testing.assert_allclose(left.force, truth.force, atol=1e-3)
+    loaded = truth.force[:, 1] > 50.0
+    np.testing.assert_allclose(left.point[loaded], truth.point[loaded], atol=1e-5)
+    np.testing.assert_allclose(left.torque[loaded], truth.torque[loaded], atol=1e-4)
+    near = write_c3d(tmp_path / "near.c3d", reversed_origins={1: [-20.0, 10.0, -40.0]})
+    _, kept = read_c3d(near, plate_feet=feet)   # 2 × 22 mm off: still on the plate, as stated
+    assert kept.notes == ()
 
 
 @pytest.mark.filterwarnings("ignore:.*LHEE")

@@ -33,15 +33,12 @@ from pathlib import Path
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import (AXIS_MAPS, FootWrench, ForceData, MarkerData, cop_on_surface,
-                            drop_duplicate_markers, marker_labels, unloaded_baseline,
-                            without_unloaded_wrench)
+from gaitfd.io.c3d_plates import combine_wrenches, kistler_origin_flipped, plate_normal, plate_wrench
+from gaitfd.io.data import AXIS_MAPS, FootWrench, ForceData, MarkerData, drop_duplicate_markers, marker_labels
 from gaitfd.io.trc import MAX_GAP_FRAMES, fill_marker_gaps, length_scale
 
 #: POINT groups that hold model outputs, not markers (Vicon Plug-in Gait etc.).
 _NON_MARKER_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")
-
-_FORCE_UNITS = {"n": 1.0, "newton": 1.0, "newtons": 1.0, "kn": 1e3}
 
 
 def _labels(group: Mapping, key: str = "LABELS") -> list[str]:
@@ -85,19 +82,13 @@ def _open(path: Path):
                         "give the ground reactions as an OpenSim .mot file in [forces] file") from None
 
 
-def _plate_normal(corners: np.ndarray) -> np.ndarray:
-    """Unit normal (3,) of a plate's surface from its corners (4, 3), in their frame (0 if degenerate)."""
-    normal = np.cross(corners[0] - corners[1], corners[0] - corners[3])
-    return normal / (np.linalg.norm(normal) or 1.0)
-
-
 def plates_vertical_axis(c3d, path: Path) -> str:
     """The lab's up axis, "z" or "y": the one the force plates' surfaces face ("z" without plates)."""
     fp = c3d["parameters"]["FORCE_PLATFORM"] if "FORCE_PLATFORM" in c3d["parameters"] else {}
     corners = np.asarray(fp["CORNERS"]["value"], dtype=float) if "CORNERS" in fp else np.empty(0)
     if corners.ndim != 3 or corners.shape[:2] != (3, 4) or not corners.shape[2]:
         return "z"
-    normals = [np.abs(_plate_normal(corners[:, :, k].T)) for k in range(corners.shape[2])]
+    normals = [np.abs(plate_normal(corners[:, :, k].T)) for k in range(corners.shape[2])]
     axes = [int(np.argmax(n)) for n in normals if n.max() > 0]
     if not axes:
         return "z"
@@ -195,79 +186,13 @@ def _plate_map(plate_feet, n_plates: int, path: Path) -> dict[str, list[int]]:
     return out
 
 
-def _kistler_origin_flipped(fp: Mapping, k: int) -> bool:
-    """Whether ezc3d reads plate k's sensor offsets a, b with the wrong sign: a Kistler plate
-    (type 3) whose FORCE_PLATFORM:ORIGIN states the surface depth az0 positive (c3d.org's Qualisys
-    samples). ezc3d negates the whole ORIGIN then, as is right for the vector of types 2 and 4, but
-    a and b are distances; the plate's moments, centre of pressure and free moment come out
-    point-mirrored about the plate's centre (the forces are right)."""
+def _plate_types(fp: Mapping, n: int) -> list[int]:
+    """FORCE_PLATFORM:TYPE per plate (0 where the file does not say)."""
     try:
-        kind = int(np.asarray(fp["TYPE"]["value"]).reshape(-1)[k])
-        origin = np.asarray(fp["ORIGIN"]["value"], dtype=float)
-        return kind == 3 and float(origin[2, k]) > 0.0
-    except (KeyError, IndexError, ValueError):
-        return False
-
-
-def _plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: float, notes: list,
-                  kistler_flipped: bool = False):
-    """(force, point, torque, centre, corners (4, 3)) of one plate in gaitfd's frame, SI, acting on
-    the foot. ``kistler_flipped``: ezc3d took this type-3 plate's a and b negative
-    (``_kistler_origin_flipped``); its moments are rebuilt with them positive."""
-    fscale = _FORCE_UNITS.get(str(pf["unit_force"]).strip().lower())
-    if fscale is None:
-        raise UserError(path, f"force platform {k}: unknown force unit {pf['unit_force']!r}", "expected N")
-    pscale = length_scale(str(pf["unit_position"]), path, key=f"force platform {k} position unit")
-    corners = np.asarray(pf["corners"], dtype=float).T * pscale  # (4, 3) lab
-    normal = rot @ _plate_normal(corners)
-    if abs(normal[1]) < 0.9:
-        raise UserError(path, f"force platform {k} is not horizontal in the chosen frame",
-                        "wrong vertical_axis? C3D labs are usually z up (vertical_axis = \"z\")")
-    force = (np.asarray(pf["force"], dtype=float).T * fscale) @ rot.T
-    with np.errstate(invalid="ignore"):  # ezc3d's CoP is NaN where the plate is unloaded; replaced below
-        point = (np.asarray(pf["center_of_pressure"], dtype=float).T * pscale) @ rot.T
-    torque = (np.asarray(pf["Tz"], dtype=float).T * fscale * pscale) @ rot.T
-    centre = rot @ corners.mean(axis=0)
-    moment = None
-    if kistler_flipped:
-        # ezc3d's moment about the surface centre is m_ab' + F × o with m_ab' = −m_ab (a, b negated)
-        # and o = az0 along the plate's z axis: the true one is −M' + 2 F × o
-        raw_f, raw_m = np.asarray(pf["force"], dtype=float).T, np.asarray(pf["moment"], dtype=float).T
-        o = float(np.asarray(pf["origin"], dtype=float)[2]) * _plate_normal(np.asarray(pf["corners"], dtype=float).T)
-        moment = ((2.0 * np.cross(raw_f, o) - raw_m) * fscale * pscale) @ rot.T + np.cross(centre, force)
-        point, torque = cop_on_surface(force, moment, centre, unloaded_n)
-        notes.append(f"{path.name}: force platform {k} (Kistler, type 3) states its surface depth positive in "
-                     f"FORCE_PLATFORM:ORIGIN; its sensor offsets a, b are kept positive (ezc3d negates them "
-                     f"with it, which mirrors the centre of pressure about the plate's centre)")
-    baseline = unloaded_baseline(force[:, 1])
-    if baseline is not None and "moment" in pf:  # not zeroed: remove the unloaded wrench, then the CoP anew
-        if moment is None:
-            moment = (np.asarray(pf["moment"], dtype=float).T * fscale * pscale) @ rot.T + np.cross(centre, force)
-        force, moment = without_unloaded_wrench(force, moment, baseline)
-        point, torque = cop_on_surface(force, moment, centre, unloaded_n)
-        notes.append(f"{path.name}: force platform {k} reads {baseline:.0f} N while unloaded (not zeroed): "
-                     f"its unloaded wrench is subtracted")
-    loaded = np.abs(force[:, 1]) >= unloaded_n
-    if loaded.any() and np.median(force[loaded, 1]) < 0:
-        force, torque = -force, -torque
-    point[~loaded] = centre
-    torque[~loaded] = 0.0
-    if not (np.isfinite(force).all() and np.isfinite(point).all() and np.isfinite(torque).all()):
-        raise UserError(path, f"force platform {k}: non-finite values while loaded")
-    return force, point, torque, centre, corners @ rot.T
-
-
-def combine_wrenches(parts, unloaded_n: float) -> FootWrench:
-    """Add several plates' wrenches, ``parts`` [(force, point, torque, centre)] (n, 3) arrays and (3,);
-    the CoP is recomputed on their mean surface height."""
-    if len(parts) == 1:
-        f, p, t, _ = parts[0]
-        return FootWrench(force=f, point=p, torque=t)
-    force = sum(f for f, _, _, _ in parts)
-    moment = sum(np.cross(p, f) + t for f, p, t, _ in parts)  # about the origin
-    centre = np.mean([c for _, _, _, c in parts], axis=0)  # its y: the mean surface height
-    point, torque = cop_on_surface(force, moment, centre, unloaded_n)
-    return FootWrench(force=force, point=point, torque=torque)
+        kinds = [int(v) for v in np.asarray(fp["TYPE"]["value"]).reshape(-1)]
+    except (KeyError, ValueError, TypeError):
+        kinds = []
+    return (kinds + [0] * n)[:n]
 
 
 def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence[int]] | None = None,
@@ -302,9 +227,10 @@ def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence
         raise UserError(path, "the analog rate is not a positive number")
     notes: list[str] = []
     fp = c3d["parameters"]["FORCE_PLATFORM"]
-    flipped = [_kistler_origin_flipped(fp, k) for k in range(len(platforms))]
+    flipped = [kistler_origin_flipped(fp, k) for k in range(len(platforms))]
+    kinds = _plate_types(fp, len(platforms))
     if plate_feet is None:
-        parts = [_plate_wrench(platforms[k], k, path, rot, unloaded_n, notes, flipped[k])
+        parts = [plate_wrench(platforms[k], k, path, rot, unloaded_n, notes, flipped[k], kinds[k])
                  for k in range(len(platforms))]
         n = parts[0][0].shape[0]
         plates = tuple(FootWrench(force=f, point=p, torque=t) for f, p, t, *_ in parts)
@@ -313,7 +239,7 @@ def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence
                            plates=plates, plate_corners=corners, vertical_axis=vertical_axis, notes=tuple(notes))
         return markers, forces
     mapping = _plate_map(plate_feet, len(platforms), path)
-    wrenches = {k: _plate_wrench(platforms[k], k, path, rot, unloaded_n, notes, flipped[k])
+    wrenches = {k: plate_wrench(platforms[k], k, path, rot, unloaded_n, notes, flipped[k], kinds[k])
                 for k in sorted(set(mapping["r"] + mapping["l"]))}
     n = next(iter(wrenches.values()))[0].shape[0]
     feet = {foot: combine_wrenches([wrenches[k][:4] for k in mapping[foot]], unloaded_n) for foot in ("r", "l")}

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from gaitfd.io.c3d import combine_wrenches
+from gaitfd.io.c3d_plates import combine_wrenches
 from gaitfd.io.data import FootWrench, ForceData
 from gaitfd.io.trc import true_runs
 from gaitfd.prep.events import contact_intervals
