@@ -33,7 +33,8 @@ from pathlib import Path
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.c3d_plates import combine_wrenches, kistler_origin_flipped, plate_normal, plate_wrench
+from gaitfd.io.c3d_plates import (combine_wrenches, kistler_origin_flipped, plate_normal, plate_types,
+                                  plate_wrench)
 from gaitfd.io.data import AXIS_MAPS, FootWrench, ForceData, MarkerData, drop_duplicate_markers, marker_labels
 from gaitfd.io.trc import MAX_GAP_FRAMES, fill_marker_gaps, length_scale
 
@@ -186,15 +187,6 @@ def _plate_map(plate_feet, n_plates: int, path: Path) -> dict[str, list[int]]:
     return out
 
 
-def _plate_types(fp: Mapping, n: int) -> list[int]:
-    """FORCE_PLATFORM:TYPE per plate (0 where the file does not say)."""
-    try:
-        kinds = [int(v) for v in np.asarray(fp["TYPE"]["value"]).reshape(-1)]
-    except (KeyError, ValueError, TypeError):
-        kinds = []
-    return (kinds + [0] * n)[:n]
-
-
 def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence[int]] | None = None,
              vertical_axis: str = "auto", require_forces: bool = True, unloaded_n: float = 10.0,
              max_gap_frames: int = MAX_GAP_FRAMES) -> tuple[MarkerData, ForceData]:
@@ -227,8 +219,8 @@ def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence
         raise UserError(path, "the analog rate is not a positive number")
     notes: list[str] = []
     fp = c3d["parameters"]["FORCE_PLATFORM"]
-    flipped = [kistler_origin_flipped(fp, k) for k in range(len(platforms))]
-    kinds = _plate_types(fp, len(platforms))
+    kinds = plate_types(fp, len(platforms))
+    flipped = [kistler_origin_flipped(fp, k, kinds[k]) for k in range(len(platforms))]
     if plate_feet is None:
         parts = [plate_wrench(platforms[k], k, path, rot, unloaded_n, notes, flipped[k], kinds[k])
                  for k in range(len(platforms))]

@@ -23,16 +23,30 @@ def plate_normal(corners: np.ndarray) -> np.ndarray:
     return normal / (np.linalg.norm(normal) or 1.0)
 
 
-def kistler_origin_flipped(fp: Mapping, k: int) -> bool:
-    """Whether ezc3d reads plate k's sensor offsets a, b with the wrong sign: a Kistler plate
-    (type 3) whose FORCE_PLATFORM:ORIGIN states the surface depth az0 positive (c3d.org's Qualisys
-    samples). ezc3d negates the whole ORIGIN then, as is right for the vector of types 2 and 4, but
-    a and b are distances; the plate's moments, centre of pressure and free moment come out
-    point-mirrored about the plate's centre (the forces are right)."""
+def plate_axes(corners: np.ndarray) -> np.ndarray:
+    """(3, 3) the plate's unit axes as columns: x from corner 2 to 1, y from corner 3 to 2, z the
+    surface normal (``plate_normal``), in the frame of its corners (4, 3)."""
+    x, y = corners[0] - corners[1], corners[1] - corners[2]
+    return np.column_stack([x / (np.linalg.norm(x) or 1.0), y / (np.linalg.norm(y) or 1.0), plate_normal(corners)])
+
+
+def plate_types(fp: Mapping, n: int) -> list[int]:
+    """FORCE_PLATFORM:TYPE per plate (0 where the file does not say)."""
     try:
-        kind = int(np.asarray(fp["TYPE"]["value"]).reshape(-1)[k])
-        origin = np.asarray(fp["ORIGIN"]["value"], dtype=float)
-        return kind == 3 and float(origin[2, k]) > 0.0
+        kinds = [int(v) for v in np.asarray(fp["TYPE"]["value"]).reshape(-1)]
+    except (KeyError, ValueError, TypeError):
+        kinds = []
+    return (kinds + [0] * n)[:n]
+
+
+def kistler_origin_flipped(fp: Mapping, k: int, kind: int) -> bool:
+    """Whether ezc3d reads plate k's sensor offsets a, b with the wrong sign: a Kistler plate
+    (type 3, ``kind``) whose FORCE_PLATFORM:ORIGIN states the surface depth az0 positive (c3d.org's
+    Qualisys samples). ezc3d negates the whole ORIGIN then, as is right for the vector of types 2
+    and 4, but a and b are distances; the plate's moments, centre of pressure and free moment come
+    out point-mirrored about the plate's centre (the forces are right)."""
+    try:
+        return kind == 3 and float(np.asarray(fp["ORIGIN"]["value"], dtype=float)[2, k]) > 0.0
     except (KeyError, IndexError, ValueError):
         return False
 
@@ -48,24 +62,20 @@ def on_plate_fraction(point: np.ndarray, force: np.ndarray, corners: np.ndarray)
     loaded = np.abs(force[:, 1]) >= ON_PLATE_LOAD_N
     if loaded.sum() < 10:
         return 1.0
-    centre = corners.mean(axis=0)
-    inside = np.ones(int(loaded.sum()), bool)
-    for edge in (corners[0] - corners[1], corners[1] - corners[2]):
-        half = 0.5 * np.linalg.norm(edge)
-        inside &= np.abs((point[loaded] - centre) @ (edge / (2.0 * half))) <= half + ON_PLATE_MARGIN_M
-    return float(inside.mean())
+    axes = plate_axes(corners)
+    local = np.abs((point[loaded] - corners.mean(axis=0)) @ axes[:, :2])
+    half = 0.5 * np.array([np.linalg.norm(corners[0] - corners[1]), np.linalg.norm(corners[1] - corners[2])])
+    return float(np.all(local <= half + ON_PLATE_MARGIN_M, axis=1).mean())
 
 
 def _reversed_origin_moment(pf: Mapping) -> np.ndarray:
     """(n, 3) ezc3d's moment about the plate's centre (its lab frame and units) as it would be with
     the in-plane offsets of FORCE_PLATFORM:ORIGIN (the transducer's x, y from the surface centre,
-    in the plate's axes: x from corner 2 to 1, y from 3 to 2) the other way round; the depth, which
-    no centre of pressure tells, is kept as ezc3d took it."""
-    c = np.asarray(pf["corners"], dtype=float).T
-    x, y = c[0] - c[1], c[1] - c[2]
-    x, y = x / np.linalg.norm(x), y / np.linalg.norm(y)
-    ox, oy = np.asarray(pf["origin"], dtype=float).reshape(3)[:2]
-    return np.asarray(pf["moment"], dtype=float).T + 2.0 * np.cross(ox * x + oy * y, np.asarray(pf["force"], dtype=float).T)
+    in the plate's axes, ``plate_axes``) the other way round; the depth, which no centre of
+    pressure tells, is kept as ezc3d took it."""
+    axes = plate_axes(np.asarray(pf["corners"], dtype=float).T)
+    o = axes[:, :2] @ np.asarray(pf["origin"], dtype=float).reshape(3)[:2]
+    return np.asarray(pf["moment"], dtype=float).T + 2.0 * np.cross(o, np.asarray(pf["force"], dtype=float).T)
 
 
 def plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: float, notes: list,
@@ -90,13 +100,17 @@ def plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: f
         point = (np.asarray(pf["center_of_pressure"], dtype=float).T * pscale) @ rot.T
     torque = (np.asarray(pf["Tz"], dtype=float).T * fscale * pscale) @ rot.T
     centre = rot @ corners.mean(axis=0)
+
+    def about_origin(m_raw: np.ndarray) -> np.ndarray:   # ezc3d's moment about the centre → ours, about the origin
+        return (m_raw * fscale * pscale) @ rot.T + np.cross(centre, force)
+
     moment = None
     if kistler_flipped:
         # ezc3d's moment about the surface centre is m_ab' + F × o with m_ab' = −m_ab (a, b negated)
         # and o = az0 along the plate's z axis: the true one is −M' + 2 F × o
         raw_f, raw_m = np.asarray(pf["force"], dtype=float).T, np.asarray(pf["moment"], dtype=float).T
         o = float(np.asarray(pf["origin"], dtype=float)[2]) * plate_normal(np.asarray(pf["corners"], dtype=float).T)
-        moment = ((2.0 * np.cross(raw_f, o) - raw_m) * fscale * pscale) @ rot.T + np.cross(centre, force)
+        moment = about_origin(2.0 * np.cross(raw_f, o) - raw_m)
         point, torque = cop_on_surface(force, moment, centre, unloaded_n)
         notes.append(f"{path.name}: force platform {k} (Kistler, type 3) states its surface depth positive in "
                      f"FORCE_PLATFORM:ORIGIN; its sensor offsets a, b are kept positive (ezc3d negates them "
@@ -105,7 +119,7 @@ def plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: f
         lab_corners = corners @ rot.T
         stated = on_plate_fraction(point, force, lab_corners)
         if stated < 0.5:
-            alt = (_reversed_origin_moment(pf) * fscale * pscale) @ rot.T + np.cross(centre, force)
+            alt = about_origin(_reversed_origin_moment(pf))
             alt_point, alt_torque = cop_on_surface(force, alt, centre, unloaded_n)
             reversed_ = on_plate_fraction(alt_point, force, lab_corners)
             if reversed_ >= 0.9:
@@ -116,7 +130,7 @@ def plate_wrench(pf: Mapping, k: int, path: Path, rot: np.ndarray, unloaded_n: f
     baseline = unloaded_baseline(force[:, 1])
     if baseline is not None and "moment" in pf:  # not zeroed: remove the unloaded wrench, then the CoP anew
         if moment is None:
-            moment = (np.asarray(pf["moment"], dtype=float).T * fscale * pscale) @ rot.T + np.cross(centre, force)
+            moment = about_origin(np.asarray(pf["moment"], dtype=float).T)
         force, moment = without_unloaded_wrench(force, moment, baseline)
         point, torque = cop_on_surface(force, moment, centre, unloaded_n)
         notes.append(f"{path.name}: force platform {k} reads {baseline:.0f} N while unloaded (not zeroed): "

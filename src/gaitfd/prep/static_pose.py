@@ -37,11 +37,10 @@ def foot_flat_frame(md: MarkerData, heel: Iterable[str], toe: Iterable[str], usa
     (a walkway's lower floor at the record's start) does not stand on the model's ground. Where
     every frame is below it, all usable frames count."""
     def height(names):
-        idx = [md.names.index(n) for n in names if n in md.names]
-        if not idx:
+        if not any(n in md.names for n in names):
             raise UserError(str(md.source or "markers"), f"no foot marker among {sorted(names)}",
                             "the marker map's heel and toe landmarks must be captured")
-        return np.nanmean(md.xyz[:, idx, 1], axis=1)
+        return md.mean(names)[:, 1]
 
     h, t = height(list(heel)), height(list(toe))
     ok = np.isfinite(h) & np.isfinite(t) & (True if usable is None else usable)
