@@ -27,7 +27,7 @@ from .prep.marker_span import complete_span, used_span
 from .prep.mass import mass_check
 from .prep.plates import assign_plates
 from .prep.prepare import PreparedForces, prepare_forces
-from .prep.sagittal import ground_level
+from .prep.sagittal import check_level_ground, ground_level
 from .prep.signal import SplineTrajectory, lowpass
 from .prep.static_pose import facing_forward, static_from_motion
 from .prep.treadmill import to_overground, travel_speed
@@ -205,6 +205,7 @@ def check_inputs(trial: Trial) -> CheckedInputs:
         notes.extend(msg for name, msg in (md.filled if md is not None else ()) if name in used)
     notes.extend(trial.forces.notes)
     markers, static, raw_forces, inputs["heading"] = _orient(mmap, trial.markers, trial.static, trial.forces)
+    check_level_ground(raw_forces)
     if ups[0][1]:
         inputs["heading"]["motion"]["vertical_axis"] = "z"
     markers, gap_notes = fill_from_clusters(mmap, markers, complete_span(mmap, markers))

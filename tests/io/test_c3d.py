@@ -8,6 +8,7 @@ import pytest
 from gaitfd.errors import UserError
 from gaitfd.io.c3d import AXIS_MAPS, read_c3d
 from gaitfd.io.trial import load_trial, load_trial_spec
+from gaitfd.prep.sagittal import check_level_ground
 
 ezc3d = pytest.importorskip("ezc3d")
 
@@ -88,13 +89,14 @@ def marker_truth():
 
 
 def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), offsets=None, processing=None,
-              kistler=False, negated=(), reversed_origins=None):
+              kistler=False, negated=(), reversed_origins=None, raised=None):
     """The synthetic C3D, its lab turned by ``turn`` (points and plate corners); ``offsets`` (18,)
     added to the analog channels (plates not zeroed); ``processing`` {name: value} PROCESSING
     parameters (as Vicon writes Bodymass, Height); ``kistler``: plate 1 recorded as a Kistler
     plate (type 3, eight channels) instead of type 2; ``negated``: plates whose channels have the
     opposite sign (before the offsets); ``reversed_origins`` {plate: origin (3,) mm}: that plate's
-    transducer sits at ``origin`` and the file states its x, y offsets the other way round."""
+    transducer sits at ``origin`` and the file states its x, y offsets the other way round;
+    ``raised`` {plate: mm}: that plate's corners stand higher (a step)."""
     c = ezc3d.c3d()
     c["parameters"]["POINT"]["RATE"]["value"] = np.array([RATE])
     c["parameters"]["POINT"]["LABELS"]["value"] = list(labels)
@@ -123,7 +125,8 @@ def write_c3d(path, labels=("RHEE", "LHEE", "LAnkleAngles"), turn=np.eye(3), off
     int_param(c, "FORCE_PLATFORM", "USED", [3])
     int_param(c, "FORCE_PLATFORM", "TYPE", [2, 3 if kistler else 2, 2])
     int_param(c, "FORCE_PLATFORM", "ZERO", [1, 0])
-    corners = np.stack([turn @ plate_corners(x0, rot is R_DOWN).T for x0, rot, _, _ in PLATES], axis=2)
+    corners = np.stack([turn @ (plate_corners(x0, rot is R_DOWN) + [0, 0, (raised or {}).get(k, 0.0)]).T
+                        for k, (x0, rot, _, _) in enumerate(PLATES)], axis=2)
     c.add_parameter("FORCE_PLATFORM", "CORNERS", corners)  # (3, 4, n_plates)
     origin = np.tile(ORIGIN[:, None], (1, 3))
     first = np.cumsum([0] + [len(n) for n in names])
@@ -359,6 +362,22 @@ def test_kistler_plate_stating_its_surface_depth_positive_reads_the_same(c3d_fil
     raw = ezc3d.c3d(str(tmp_path / "positive.c3d"), extract_forceplat_data=True)["data"]["platform"][1]
     off = np.linalg.norm(raw["center_of_pressure"].T[loaded, :2] - cop[loaded, :2], axis=1)
     assert off.min() > 50.0
+
+
+@pytest.mark.filterwarnings("ignore:.*LHEE")
+def test_plates_at_different_heights_are_refused(tmp_path):
+    """Stairs (pyCGM's Movement_trial.c3d: plates 195 mm apart) are no level ground: a clear error,
+    with the plates assigned in the trial file or not; plates 10 mm apart are one level."""
+    step = write_c3d(tmp_path / "step.c3d", raised={2: 150.0})
+    with pytest.raises(UserError) as e:
+        read_c3d(step, plate_feet={"r": [0, 2], "l": 1})
+    assert "force platform 1 at 0 mm, force platform 2 at 150 mm above the lowest" in e.value.what
+    _, forces = read_c3d(step)
+    with pytest.raises(UserError) as e:
+        check_level_ground(forces)
+    assert "force platform 2 at 150 mm above the lowest" in e.value.what and e.value.where == str(step)
+    read_c3d(step, plate_feet={"r": 0, "l": 1})  # the plates used stand level
+    check_level_ground(read_c3d(write_c3d(tmp_path / "shim.c3d", raised={1: 10.0}))[1])
 
 
 def test_unsupported_plate_type_is_a_clear_error(c3d_file, tmp_path):

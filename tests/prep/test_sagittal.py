@@ -4,6 +4,7 @@ import pytest
 from gaitfd.errors import UserError
 from gaitfd.io.data import FootWrench, ForceData, MarkerData
 from gaitfd.prep import ground_level, project_markers, sagittal_wrench
+from gaitfd.prep.sagittal import check_level_ground
 
 
 def test_moment_transfer_hand_calculation():
@@ -41,3 +42,16 @@ def test_project_markers_and_ground_level():
     swing_only = FootWrench(fw.force * 0, fw.point, fw.torque)
     with pytest.raises(UserError, match="20 N"):
         ground_level(ForceData(np.arange(6.0), {"r": swing_only}))
+
+
+def test_loads_at_different_heights_are_refused():
+    """Without plates each foot's stances count: a foot that steps 0.17 m up (stairs in a .mot)."""
+    n = 40
+    fy = np.r_[np.zeros(5), np.full(10, 700.0), np.zeros(10), np.full(10, 700.0), np.zeros(5)]
+    py = np.r_[np.zeros(15), np.full(25, 0.17)]
+    fw = FootWrench(np.column_stack([0 * fy, fy, 0 * fy]), np.column_stack([0 * fy, py, 0 * fy]), np.zeros((n, 3)))
+    level = FootWrench(fw.force, np.zeros((n, 3)), np.zeros((n, 3)))
+    check_level_ground(ForceData(np.arange(n) * 0.01, {"r": level, "l": level}))
+    with pytest.raises(UserError) as e:
+        check_level_ground(ForceData(np.arange(n) * 0.01, {"r": level, "l": fw}))
+    assert "left foot at 0.25 s at 170 mm above the lowest" in e.value.what

@@ -196,3 +196,18 @@ def without_unloaded_wrench(force: np.ndarray, moment: np.ndarray, baseline: flo
     :func:`unloaded_baseline`)."""
     quiet = np.abs(force[:, 1] - baseline) < BASELINE_BAND_N
     return force - np.median(force[quiet], axis=0), moment - np.median(moment[quiet], axis=0)
+
+
+LEVEL_TOL_M = 0.025  # m: loaded surfaces further apart in height than this are not one level ground
+
+
+def check_one_level(heights: dict[str, float], where) -> None:
+    """Refuse ground reactions acting at different heights (m, up): stairs, a ramp, plates on a
+    step. ``heights`` maps what bears the load ("force platform 2", "right foot") to its height."""
+    if len(heights) < 2 or max(heights.values()) - min(heights.values()) <= LEVEL_TOL_M:
+        return
+    low = min(heights.values())
+    listed = ", ".join(f"{k} at {(h - low) * 1000:.0f} mm" for k, h in heights.items())
+    raise UserError(where, f"the loaded force plates stand at different heights ({listed} above the lowest): "
+                    "stairs, a ramp or a step? gaitfd models one level ground",
+                    "give a walk on level ground, or only the plates of one level in [forces] plates")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.data import FootWrench, ForceData, MarkerData
+from gaitfd.io.data import FootWrench, ForceData, MarkerData, check_one_level
 
 #: column order of a sagittal wrench
 WRENCH_COLUMNS = ("fx", "fy", "px", "mz")
@@ -58,3 +58,24 @@ def ground_level(forces: ForceData, on_N: float = 20.0) -> float:
             "check the force columns and their units (N)",
         )
     return float(np.median(ys))
+
+
+def check_level_ground(forces: ForceData, on_N: float = 20.0, min_s: float = 0.05) -> None:
+    """Refuse a trial whose loads act at different heights: each plate's (or, without plates, each
+    foot's stance's) median point-of-application y over its loaded samples (fy ≥ ``on_N``, runs of
+    at least ``min_s`` s) must lie within ``LEVEL_TOL_M`` of the others'."""
+    side = {"r": "right foot", "l": "left foot"}
+    named = ([(f"force platform {k}", fw) for k, fw in enumerate(forces.plates)] if forces.plates
+             else [(side.get(f, f), fw) for f, fw in forces.feet.items()])
+    dt = float(np.median(np.diff(forces.time))) if len(forces.time) > 1 else 0.0
+    heights = {}
+    for name, fw in named:
+        fy = np.nan_to_num(np.asarray(fw.force, dtype=float)[:, 1], nan=-np.inf)
+        py = np.asarray(fw.point, dtype=float)[:, 1]
+        on = np.r_[False, (fy >= on_N) & np.isfinite(py), False]
+        edges = np.flatnonzero(np.diff(on.astype(int)))
+        for a, b in zip(edges[::2], edges[1::2]):
+            if (b - a) * dt >= min_s:
+                label = name if forces.plates else f"{name} at {forces.time[a]:.2f} s"
+                heights.setdefault(label, []).append(float(np.median(py[a:b])))
+    check_one_level({k: float(np.median(v)) for k, v in heights.items()}, forces.source or "forces")
