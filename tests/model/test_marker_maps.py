@@ -328,6 +328,19 @@ def isb_markers():
     return out
 
 
+def isb_moissenet_markers():
+    """Schreiber & Moissenet's ISB set: the jugular notch SJN, TV10, the acromion's extremity SAE
+    (and its angle SAA), no head markers."""
+    out = isb_markers()
+    out["SJN"], out["TV10"] = out.pop("SNJ"), out.pop("TV8")
+    for s in ("R", "L"):
+        out[f"{s}_SAE"] = out.pop(f"{s}_SAJ")
+        out[f"{s}_SAA"] = [out[f"{s}_SAE"][0] - 0.05, out[f"{s}_SAE"][1] - 0.01, out[f"{s}_SAE"][2]]
+        for k in ("HDF", "HDB"):
+            del out[f"{s}_{k}"]
+    return out
+
+
 def helen_hayes_markers():
     """Plug-in Gait's ancestor (Vicon Clinical Manager): one sacral marker VSAC, shank wands."""
     out = {k: v for k, v in pig_markers(lower_only=True).items() if k[1:] not in ("PSI", "TIB")}
@@ -367,25 +380,31 @@ def rajagopal_markers():
     return out
 
 
-@pytest.mark.parametrize("case", ["pig_full", "pig_lower", "cgm_virtual", "isb", "helen_hayes", "opensim_c3d",
-                                  "rajagopal"])
+@pytest.mark.parametrize("case", ["pig_full", "pig_lower", "cgm_virtual", "isb", "isb_moissenet", "helen_hayes",
+                                  "opensim_c3d", "rajagopal"])
 def test_shipped_maps_resolve_on_their_marker_sets(case):
     names = {"pig_full": pig_markers(), "pig_lower": pig_markers(lower_only=True), "isb": isb_markers(),
+             "isb_moissenet": isb_moissenet_markers(),
              "helen_hayes": helen_hayes_markers(), "opensim_c3d": opensim_c3d_markers(),
              "rajagopal": rajagopal_markers(),
              "cgm_virtual": {**pig_markers(lower_only=True), "RKJC": [0.05, 0.52, 0.09], "LKJC": [0.05, 0.52, -0.09],
                              "RAJC": [0.03, 0.08, 0.08], "LAJC": [0.03, 0.08, -0.08]}}[case]
     data = md(names, name="walk.c3d")
-    name = {"isb": "isb-fullbody", "opensim_c3d": "opensim-c3d", "rajagopal": "rajagopal"}.get(case, "plug-in-gait")
+    name = {"isb": "isb-fullbody", "isb_moissenet": "isb-fullbody", "opensim_c3d": "opensim-c3d",
+            "rajagopal": "rajagopal"}.get(case, "plug-in-gait")
     mmap, notes = resolve_marker_map(load_marker_map(name), data, data)
-    full = case in ("pig_full", "isb", "rajagopal")
-    assert len(mmap.landmarks) == (17 if case == "rajagopal" else 18 if full else 11) and missing_segments(mmap) == (
-        ["head"] if case == "rajagopal" else [] if full else ["head", "r_upper_arm", "r_forearm", "l_upper_arm", "l_forearm"])
+    full = case in ("pig_full", "isb", "isb_moissenet", "rajagopal")
+    headless = case in ("rajagopal", "isb_moissenet")
+    assert len(mmap.landmarks) == (17 if headless else 18 if full else 11) and missing_segments(mmap) == (
+        ["head"] if headless else [] if full else ["head", "r_upper_arm", "r_forearm", "l_upper_arm", "l_forearm"])
+    if case == "isb_moissenet":
+        assert mmap.landmarks["neck"].static["mid"] == ["CV7", "SJN"]
+        assert mmap.landmarks["r_shoulder"].static["mid"] == ["R_SAE"]
     assert mmap.landmarks["r_hip"].static["method"] == "harrington"
     assert mmap.landmarks["r_hip"].static.get("sacral") == (["VSAC"] if case == "helen_hayes" else None)
     assert mmap.landmarks["neck"].static.get("method", "mid") == ("mid" if full or case == "opensim_c3d" else "above_hips")
     assert mmap.landmarks["r_knee"].static["mid"] == (["RKJC"] if case == "cgm_virtual" else
-                                                      ["R_FLE"] if case == "isb" else
+                                                      ["R_FLE"] if case.startswith("isb") else
                                                       ["R.Knee"] if case == "rajagopal" else
                                                       ["RLFC", "RMFC"] if case == "opensim_c3d" else ["RKNE"])
     model, geom = build_subject_model(mmap, data, 70.0, height_m=1.75)
