@@ -22,6 +22,7 @@ from .model.markers import (
 )
 from .model.scaling import asymmetry_notes, build_subject_model, foot_landmark_locals
 from .model.segments import Model
+from .prep.events import flight_phases
 from .prep.heading import find_heading, rotate_forces
 from .prep.marker_span import complete_span, used_span
 from .prep.mass import mass_check
@@ -265,6 +266,13 @@ def check_inputs(trial: Trial) -> CheckedInputs:
             raise
         raise UserError(e.where, f"{e.what}; {span_note}", e.hint) from None
     inputs["ground_y_m"] = forces.ground_y_m
+    flights = flight_phases(forces.contacts, *window)
+    if flights:
+        a, b = max(flights, key=lambda f: f[1] - f[0])
+        notes.append(f"{len(flights)} flight phase(s) in the window (no foot loaded; the longest "
+                     f"{(b - a) * 1000:.0f} ms from {a:.3f} s): a run? gaitfd's model, contact law and "
+                     "defaults are made and measured for walking")
+        inputs["flight_phases_s"] = [[round(a, 4), round(b, 4)] for a, b in flights]
     h = inputs["heading"]
     info.insert(0, "walking direction: " + "; ".join(
         f"{k} {round(v['heading_deg'])}° from the file's +x ({v['from']}"

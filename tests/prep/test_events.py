@@ -77,3 +77,15 @@ def test_default_window_error_without_complete_cycle():
     assert err.value.where == "window"
     with pytest.raises(UserError, match="fewer than two heel strikes"):
         longest_window(ev, 1.0, 1.4)
+
+
+def test_flight_phases_are_the_stretches_with_no_foot_loaded():
+    """A run (Hamner & Delp's treadmill runs): stances 0.0–0.25 and 0.32–0.57 s, flights between."""
+    from gaitfd.prep.events import ContactInterval, flight_phases
+    run = {"r": (ContactInterval(0.0, 0.25), ContactInterval(0.64, 0.89)), "l": (ContactInterval(0.32, 0.57),)}
+    got = flight_phases(run, 0.0, 0.89)
+    assert [(round(a, 3), round(b, 3)) for a, b in got] == [(0.25, 0.32), (0.57, 0.64)]
+    walk = {"r": (ContactInterval(0.0, 0.62),), "l": (ContactInterval(0.5, 1.1),)}   # double support
+    assert flight_phases(walk, 0.0, 1.1) == []
+    assert flight_phases(walk, 0.0, 1.115) == []                 # 15 ms at the end: under min_s
+    assert [(round(a, 3), round(b, 3)) for a, b in flight_phases(walk, 0.0, 1.2)] == [(1.1, 1.2)]

@@ -89,6 +89,29 @@ def test_virtual_hip_centres_of_the_static_only_side_the_walks_pelvis_markers():
     assert pelvis_sides(mmap, walk, static) == (right, left)
 
 
+def test_hip_cluster_markers_pair_across_the_pelvis():
+    """Hamner & Delp's running set: a PSIS placed 3 cm off the hip centres' mid-plane and 4.4 cm
+    off its partner's mirror image; an ASIS against an ASIS and a PSIS had turned the treadmill
+    walk's heading by 18°. Only mirrored pairs side the heading."""
+    from gaitfd.model.map_roles import _sided_by_hips
+
+    points = {"RASI": [0.12, 1.00, 0.12], "LASI": [0.12, 1.00, -0.12], "RPSI": [-0.06, 1.02, 0.035],
+              "LPSI": [-0.06, 1.02, -0.078], "RHJC": [0.04, 0.92, 0.08], "LHJC": [0.04, 0.92, -0.08]}
+    static = MarkerData(np.zeros(1), tuple(points), np.array([list(points.values())], float), RATE)
+    names = {"RASI", "LASI", "RPSI", "LPSI"}
+    assert _sided_by_hips(static, [["RHJC"], ["LHJC"]], names) == (["RASI"], ["LASI"])
+    points["RPSI"] = [-0.06, 1.02, 0.05]                       # now the mirror of LPSI within 3 cm
+    static = MarkerData(np.zeros(1), tuple(points), np.array([list(points.values())], float), RATE)
+    assert _sided_by_hips(static, [["RHJC"], ["LHJC"]], names) == (["RASI", "RPSI"], ["LASI", "LPSI"])
+    # the walk, 60° from +x: the paired markers give its heading, the unpaired ones do not
+    a = np.radians(60.0)
+    R = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+    xyz = np.array([[points[m] for m in ("RASI", "LASI", "RPSI", "LPSI")]]) @ R.T
+    walk = MarkerData(np.zeros(1), ("RASI", "LASI", "RPSI", "LPSI"), xyz, RATE)
+    assert find_heading(walk, ["RASI", "RPSI"], ["LASI", "LPSI"], snap_deg=0).angle_deg == pytest.approx(60.0, abs=1.0)
+    assert abs(find_heading(walk, ["RASI"], ["LASI", "LPSI"], snap_deg=0).angle_deg - 60.0) > 10.0
+
+
 def test_swapped_sides_are_reported():
     md = _pelvis_walk(0.0, speed=0.0)
     with pytest.raises(UserError, match="point against the pelvis"):

@@ -23,8 +23,8 @@ def static_names(lm) -> list[str]:
 def pelvis_sides(mmap: MarkerMap, md: MarkerData, static: MarkerData | None = None) -> tuple[list[str], list[str]]:
     """Right and left pelvis markers of the file ``md`` for its heading: the hip landmarks' ASIS
     pair (regressions) or their own markers; a motion without the hips' own markers in any frame
-    (virtual hip centres of the static only) gets the hip clusters' markers that sit nearer one hip centre than
-    the other in ``static``; else every right/left landmark's markers."""
+    (virtual hip centres of the static only) gets the hip clusters' markers in mirrored pairs about
+    the hip centres' mid-plane in ``static``; else every right/left landmark's markers."""
     hips = [mmap.landmarks.get(n) for n in ("r_hip", "l_hip")]
     if all(hips):
         st = hips[0].static
@@ -48,20 +48,28 @@ def pelvis_sides(mmap: MarkerMap, md: MarkerData, static: MarkerData | None = No
     return right, left
 
 
-def _sided_by_hips(static: MarkerData, mids, names, margin_m: float = 0.03):
-    """(right, left) of ``names``: those at least ``margin_m`` nearer one hip centre (the mean of
-    the markers ``mids[side]``) than the other in the static pose; None when a side has none."""
-    centres = [static.mean(m) for m in mids]
-    right, left = [], []
+def _sided_by_hips(static: MarkerData, mids, names, margin_m: float = 0.03, mirror_m: float = 0.04):
+    """(right, left) of ``names`` in mirrored pairs: each right marker (at least ``margin_m`` to the
+    right of the mid-plane between the hip centres, the means of the markers ``mids[side]``, in the
+    static pose) with the left one nearest its mirror image, within ``mirror_m``, so that the pairs'
+    mean lateral vector points across the pelvis (an ASIS against an ASIS and a PSIS would turn
+    it); None when no pair is found."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # markers absent from the static
-        for m in sorted(names):
-            d = [np.nanmedian(np.linalg.norm(static.mean([m]) - c, axis=1)) for c in centres]
-            if d[0] + margin_m < d[1]:
-                right.append(m)
-            elif d[1] + margin_m < d[0]:
-                left.append(m)
-    return (right, left) if right and left else None
+        hr, hl = (np.nanmedian(static.mean(m), axis=0) for m in mids)
+        pos = {m: np.nanmedian(static.mean([m]), axis=0) for m in sorted(names)}
+    u = (hr - hl) / (np.linalg.norm(hr - hl) + 1e-12)
+    side = {m: float((p - 0.5 * (hr + hl)) @ u) for m, p in pos.items() if np.isfinite(p).all()}
+    lefts = [m for m, d in side.items() if d <= -margin_m]
+    right, left = [], []
+    for m in (m for m, d in side.items() if d >= margin_m):
+        image = pos[m] - 2.0 * side[m] * u
+        gaps = {k: float(np.linalg.norm(pos[k] - image)) for k in lefts if k not in left}
+        k = min(gaps, key=gaps.get, default=None)
+        if k is not None and gaps[k] <= mirror_m:
+            right.append(m)
+            left.append(k)
+    return (right, left) if right else None
 
 
 def foot_markers(mmap: MarkerMap) -> dict[str, tuple[list[str], list[str]]]:

@@ -168,3 +168,19 @@ def longest_window(events: GaitEvents, t_valid_start: float, t_valid_end: float)
             "set [window] start_s and end_s in the trial file",
         )
     return float(hs[0]), float(hs[-1])
+
+
+def flight_phases(contacts: dict[str, tuple[ContactInterval, ...]], start: float, end: float,
+                  min_s: float = 0.02) -> list[tuple[float, float]]:
+    """Stretches of [start, end] (s) at least ``min_s`` long in which no foot's plate is loaded:
+    a run's flight phases (a walk always has a foot on the ground)."""
+    spans = sorted((max(c.start, start), min(c.end, end)) for cs in contacts.values() for c in cs
+                   if c.end > start and c.start < end)
+    out, t = [], start
+    for a, b in spans:
+        if a - t >= min_s:
+            out.append((t, a))
+        t = max(t, b)
+    if end - t >= min_s:
+        out.append((t, end))
+    return out
