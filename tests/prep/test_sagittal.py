@@ -54,4 +54,4 @@ def test_loads_at_different_heights_are_refused():
     check_level_ground(ForceData(np.arange(n) * 0.01, {"r": level, "l": level}))
     with pytest.raises(UserError) as e:
         check_level_ground(ForceData(np.arange(n) * 0.01, {"r": level, "l": fw}))
-    assert "left foot at 0.25 s at 170 mm above the lowest" in e.value.what
+    assert "left foot at 0.24 s at 170 mm above the lowest" in e.value.what

@@ -208,6 +208,6 @@ def check_one_level(heights: dict[str, float], where) -> None:
         return
     low = min(heights.values())
     listed = ", ".join(f"{k} at {(h - low) * 1000:.0f} mm" for k, h in heights.items())
-    raise UserError(where, f"the loaded force plates stand at different heights ({listed} above the lowest): "
+    raise UserError(where, f"the ground reactions act at different heights ({listed} above the lowest): "
                     "stairs, a ramp or a step? gaitfd models one level ground",
                     "give a walk on level ground, or only the plates of one level in [forces] plates")

@@ -11,6 +11,7 @@ import numpy as np
 
 from gaitfd.errors import UserError
 from gaitfd.io.data import FootWrench, ForceData, MarkerData, check_one_level
+from gaitfd.prep.events import contact_intervals
 
 #: column order of a sagittal wrench
 WRENCH_COLUMNS = ("fx", "fy", "px", "mz")
@@ -62,20 +63,17 @@ def ground_level(forces: ForceData, on_N: float = 20.0) -> float:
 
 def check_level_ground(forces: ForceData, on_N: float = 20.0, min_s: float = 0.05) -> None:
     """Refuse a trial whose loads act at different heights: each plate's (or, without plates, each
-    foot's stance's) median point-of-application y over its loaded samples (fy ≥ ``on_N``, runs of
-    at least ``min_s`` s) must lie within ``LEVEL_TOL_M`` of the others'."""
+    foot's stance's) median point-of-application y over its contacts (``contact_intervals``, at
+    least ``min_s`` s) must lie within ``LEVEL_TOL_M`` of the others'."""
     side = {"r": "right foot", "l": "left foot"}
     named = ([(f"force platform {k}", fw) for k, fw in enumerate(forces.plates)] if forces.plates
              else [(side.get(f, f), fw) for f, fw in forces.feet.items()])
-    dt = float(np.median(np.diff(forces.time))) if len(forces.time) > 1 else 0.0
+    t = np.asarray(forces.time, dtype=float)
     heights = {}
     for name, fw in named:
-        fy = np.nan_to_num(np.asarray(fw.force, dtype=float)[:, 1], nan=-np.inf)
         py = np.asarray(fw.point, dtype=float)[:, 1]
-        on = np.r_[False, (fy >= on_N) & np.isfinite(py), False]
-        edges = np.flatnonzero(np.diff(on.astype(int)))
-        for a, b in zip(edges[::2], edges[1::2]):
-            if (b - a) * dt >= min_s:
-                label = name if forces.plates else f"{name} at {forces.time[a]:.2f} s"
-                heights.setdefault(label, []).append(float(np.median(py[a:b])))
+        for c in contact_intervals(t, np.asarray(fw.force, dtype=float)[:, 1], on_N, min_duration_s=min_s):
+            y = py[(t >= c.start) & (t <= c.end)]
+            label = name if forces.plates else f"{name} at {c.start:.2f} s"
+            heights.setdefault(label, []).append(float(np.nanmedian(y)))
     check_one_level({k: float(np.median(v)) for k, v in heights.items()}, forces.source or "forces")
