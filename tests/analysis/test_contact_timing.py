@@ -45,6 +45,23 @@ def test_a_stance_missed_by_the_model_is_counted_and_the_window_bounds_events():
     assert contact_timing(t, model, meas, BW, window=(0.85, 1.5))["r"]["missed_events"] == 0
 
 
+def test_a_sole_already_down_when_the_replay_starts_is_at_least_that_early():
+    """Schreiber & Moissenet's 2014014_C4_05: the replayed right heel grazes the ground 106 ms before
+    the plate loads at the window's start, 6 ms before the replay's 100 ms margin: no model edge, so
+    it was a "missed" event with no error; with ``on_at_start`` it is a heel strike ≥ 100 ms early.
+    The trailing foot, in stance at t[0] with its strike long before, is not an event."""
+    t = np.arange(0.526, 1.5, 1e-3)
+    window = (0.626, 1.4)
+    meas = np.column_stack([_box(t, 0.626, 1.3), _box(t, 0.0, 0.75)])
+    model = np.column_stack([_box(t, 0.52, 1.3, 30.0) + _box(t, 0.626, 1.3), meas[:, 1]])
+    plain = contact_timing(t, model, meas, BW, window)
+    assert plain["r"]["heel_strike_error_s"] == [None] and plain["r"]["max_abs_error_s"] == 0.0
+    rep = contact_timing(t, model, meas, BW, window, on_at_start=True)
+    assert rep["r"]["heel_strike_error_s"] == [pytest.approx(-0.1, abs=1e-3)] and rep["r"]["missed_events"] == 0
+    assert rep["l"]["extra_events"] == 0 and rep["l"]["missed_events"] == 0 and not rep["holds"]
+    assert contact_timing(t, meas, meas, BW, window, on_at_start=True)["holds"]
+
+
 def test_a_plate_ringing_about_the_threshold_at_toe_off_makes_one_event():
     t = np.arange(0.0, 1.5, 1e-3)
     meas = np.column_stack([_box(t, 0.2, 0.8), _box(t, 0.7, 1.3)])

@@ -77,11 +77,14 @@ def _match(measured: np.ndarray, model: np.ndarray, window) -> tuple[list, int]:
 
 
 def contact_timing(t: np.ndarray, model_fn: np.ndarray, measured_fn: np.ndarray, bw: float, window=None,
-                   threshold_bw: float = THRESHOLD_BW, tolerance_s: float = TOLERANCE_S) -> dict:
+                   threshold_bw: float = THRESHOLD_BW, tolerance_s: float = TOLERANCE_S,
+                   on_at_start: bool = False) -> dict:
     """Timing report (summary.json ``contact_timing``) of model normal forces (n, 2) against the
     measured ones (n, 2), both on t (n,) s, per foot; ``bw`` body weight (N). Events are counted
     inside ``window`` (s; default all of t): give t a margin around it so that an event at the
-    window's edge is seen on both sides."""
+    window's edge is seen on both sides. ``on_at_start``: a model contact already on at t[0] is a
+    heel strike at t[0] (it is at least that early), so that a sole landing before the margin
+    reports its error instead of a missed event."""
     thr = threshold_bw * bw
     window = (t[0], t[-1]) if window is None else window
     inw = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
@@ -92,6 +95,8 @@ def contact_timing(t: np.ndarray, model_fn: np.ndarray, measured_fn: np.ndarray,
     for k, f in enumerate(FEET):
         on_m, on_s = _debounce(t, measured_fn[:, k] > thr), model_fn[:, k] > thr
         (hs_m, to_m), (hs_s, to_s) = _edges(t, on_m), _edges(t, on_s)
+        if on_at_start and on_s[0] and t[0] < window[0] - EDGE_S:
+            hs_s = np.r_[t[0], hs_s]
         hs, extra_hs = _match(hs_m, hs_s, window)
         to, extra_to = _match(to_m, to_s, window)
         errs = [e for e in hs + to if e is not None]
@@ -153,4 +158,5 @@ def replay_timing(subject, feet, t_force, measured: dict, window=None, h: float 
     against the plates (see :func:`replay_inputs`)."""
     t, z, zd, meas, window = replay_inputs(subject, t_force, measured, window, h)
     fn = replay_normal_forces(subject.model, feet, z, zd)
+    kw.setdefault("on_at_start", True)   # as the feet calibration's replay check charges it
     return contact_timing(t, fn, meas, subject.model.total_mass * subject.model.gravity, window, **kw)

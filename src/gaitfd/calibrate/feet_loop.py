@@ -162,7 +162,7 @@ class LoopFeetObjective:
             return 0.0, 0, 0.0
         t, z, zd, meas, window = self.replay
         fn = replay_normal_forces(self.model, feet_from_x(self.start, x), z, zd)
-        ct = contact_timing(t, fn, meas, self.bw, window)
+        ct = contact_timing(t, fn, meas, self.bw, window, on_at_start=True)
         excess = sum(max(0.0, abs(e) - REPLAY_FREE_S) for f in ("r", "l")
                      for e in ct[f]["heel_strike_error_s"] + ct[f]["toe_off_error_s"] if e is not None)
         bad = int(sum(ct[f]["missed_events"] + ct[f]["extra_events"] for f in ("r", "l")))
