@@ -33,15 +33,14 @@ from pathlib import Path
 import numpy as np
 
 from gaitfd.errors import UserError
-from gaitfd.io.c3d_plates import (combine_wrenches, kistler_origin_flipped, plate_normal, plate_types,
-                                  plate_wrench)
+from gaitfd.io.c3d_plates import (ON_PLATE_LOAD_N, combine_wrenches, kistler_origin_flipped, plate_normal,
+                                  plate_types, plate_wrench)
 from gaitfd.io.data import (AXIS_MAPS, FootWrench, ForceData, MarkerData, check_one_level, drop_duplicate_markers,
                             marker_labels)
 from gaitfd.io.trc import MAX_GAP_FRAMES, fill_marker_gaps, length_scale
 
 #: POINT groups that hold model outputs, not markers (Vicon Plug-in Gait etc.).
 _NON_MARKER_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")
-LOADED_N = 100.0  # N: a plate reading this much in some sample carries a foot (the level-ground check)
 
 
 def _labels(group: Mapping, key: str = "LABELS") -> list[str]:
@@ -237,7 +236,7 @@ def read_c3d(path: str | os.PathLike, *, plate_feet: Mapping[str, int | Sequence
                 for k in sorted(set(mapping["r"] + mapping["l"]))}
     n = next(iter(wrenches.values()))[0].shape[0]
     check_one_level({f"force platform {k}": float(w[3][1]) for k, w in wrenches.items()
-                     if np.max(np.nan_to_num(w[0][:, 1]), initial=0.0) >= LOADED_N}, path)
+                     if np.max(np.nan_to_num(w[0][:, 1]), initial=0.0) >= ON_PLATE_LOAD_N}, path)
     feet = {foot: combine_wrenches([wrenches[k][:4] for k in mapping[foot]], unloaded_n) for foot in ("r", "l")}
     forces = ForceData(time=np.arange(n) / analog_rate, feet=feet, rate_hz=analog_rate, source=path,
                        vertical_axis=vertical_axis, notes=tuple(notes))

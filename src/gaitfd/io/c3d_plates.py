@@ -52,7 +52,7 @@ def kistler_origin_flipped(fp: Mapping, k: int, kind: int) -> bool:
 
 
 ON_PLATE_MARGIN_M = 0.05   # a centre of pressure this far beyond a plate's edge still counts as on it
-ON_PLATE_LOAD_N = 100.0    # the samples loaded enough for their centre of pressure to count
+ON_PLATE_LOAD_N = 100.0    # N: loaded enough for a centre of pressure to count (a plate this loaded carries a foot)
 
 
 def on_plate_fraction(point: np.ndarray, force: np.ndarray, corners: np.ndarray) -> float:
