@@ -234,3 +234,22 @@ def test_no_window_names_the_marker_gaps_that_cropped_the_walk(tmp_path):
                                             r"have gaps too long to fill: R.Heel \(122 frames in 0.267–2.283 s\).*"
                                             r"t = 0.000–0.250 s"):
             check_inputs(trial)
+
+
+def test_without_a_mass_or_a_whole_step_the_dynamics_weigh_the_subject(trial_copy):
+    # the plates' record cut to 0.45–1.10 s: one heel strike (right, 0.618 s) and no whole step
+    d = trial_copy.parent
+    grf = read_sto(d / "subject01_walk_grf.mot")
+    keep = (grf.time >= 0.45) & (grf.time <= 1.10)
+    write_sto(d / "subject01_walk_grf.mot", grf.time[keep], grf.names, grf.data[keep], name="grf",
+              in_degrees=False)
+    text = trial_copy.read_text()
+    trial_copy.write_text("\n".join(line for line in text.splitlines() if not line.startswith("mass_kg")) + "\n")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        subject = prepare_subject(load_trial(load_trial_spec(trial_copy)))
+    report = subject.inputs["mass_check"]
+    assert report["stated_kg"] is None and report["plates_kg"] is None
+    # the stated 72.6 kg (the plates over the whole steps of the uncut record: 72.85 kg)
+    assert subject.model.total_mass == pytest.approx(72.6, rel=0.02) == report["model_kg"]
+    assert any("weighs the subject at" in str(w.message) for w in caught)

@@ -25,7 +25,7 @@ from .model.segments import Model
 from .prep.events import flight_phases
 from .prep.heading import find_heading, rotate_forces
 from .prep.marker_span import complete_span, used_span
-from .prep.mass import mass_check
+from .prep.mass import mass_check, weigh_by_dynamics
 from .prep.plates import assign_plates
 from .prep.prepare import PreparedForces, prepare_forces
 from .prep.sagittal import check_level_ground, ground_level
@@ -36,6 +36,7 @@ from .prep.window import SIDE, choose_window, foot_down
 
 
 SOLE_SHIFT_WARN_M = 0.015  # a sole moved more than this by the walk's foot-flat frames is warned about
+PROVISIONAL_KG = 70.0      # the model's mass while the dynamics weigh the subject (IK does not use it)
 
 # the coordinates each segment's landmarks drive (fixed at neutral when they are missing)
 _SEGMENT_COORD = {
@@ -304,7 +305,8 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     for msg in asymmetry_notes(mlm, markers.source.name if markers.source else "the walk"):
         warnings.warn(msg)
         notes.append(msg)
-    model, _ = build_subject_model(mmap, static, c.inputs.get("mass_check", {}).get("model_kg", spec.mass_kg),
+    mass = c.inputs.get("mass_check", {}).get("model_kg", spec.mass_kg)
+    model, _ = build_subject_model(mmap, static, PROVISIONAL_KG if mass is None else mass,
                                    spec.sex, forces.ground_y_m, spec.height_m, name=spec.name, motion_lm=mlm,
                                    static_lm=slm)
     t = np.asarray(markers.time, float)
@@ -332,9 +334,10 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     z_ik = res.z
     z_f = lowpass(z_ik, markers.rate_hz, spec.lowpass_hz, axis=0)
     motion = SplineTrajectory(t, z_f)
+    model, mass_report = _weighed(model, spec, c.inputs.get("mass_check", {}), t, z_f, forces, window, notes)
     fy = {f: np.nan_to_num(np.interp(t, forces.time, forces.feet[f][:, 1], left=0.0, right=0.0)) for f in forces.feet}
     model, ends, sole_report = soles_from_walk(model, t, z_f, fy, c.facing)
-    inputs = {**c.inputs, **sole_report}
+    inputs = {**c.inputs, **sole_report, "mass_check": mass_report}
     for f, r in sole_report["soles_from_stance"].items():
         if r["moved"] and max(abs(r["heel_shift_m"]), abs(r["toe_shift_m"])) > SOLE_SHIFT_WARN_M:
             msg = (f"{spec.path}: the {f} foot's sole sits {1000 * r['heel_shift_m']:+.0f} mm (heel) / "
@@ -344,3 +347,29 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     return Subject(trial, model, mmap, forces, window, t, z_ik, z_f, motion,
                    dict(zip(res.names, map(float, res.rmse_m))), tuple(fixed), tuple(notes), inputs, ends,
                    markers)
+
+
+def _weighed(model: Model, spec, report: dict, t, z, forces: PreparedForces, window, notes: list):
+    """The model with the mass the dynamics give (F_y = m (g + ÿ_com) over the window,
+    :func:`gaitfd.prep.mass.weigh_by_dynamics`) where the plates could not weigh the subject and
+    no mass is stated (its segments' masses and inertias scaled), and the mass check's report with
+    that weighing beside the plates' (``dynamics_kg``, ``dynamics_residual_percent_bw``)."""
+    from .model.kinematics import points_world
+
+    seg = np.arange(model.nseg)
+    com_y = np.array([points_world(model, zi, seg, model.com)[:, 1] @ model.mass for zi in z]) / model.total_mass
+    fy = sum(np.nan_to_num(forces.column(f, "fy")) for f in forces.feet)
+    kg, resid = weigh_by_dynamics(t, com_y, forces.time, fy, window, spec.lowpass_hz)
+    report = {**report, "dynamics_kg": round(kg, 2), "dynamics_residual_percent_bw": round(resid, 1)}
+    if report.get("model_kg") is not None:
+        return model, report
+    if not 20.0 <= kg <= 300.0:
+        raise UserError(f"{spec.path}: mass_kg", "missing; no whole step is fully measured and the body's "
+                        f"dynamics over the window weigh {kg:.1f} kg", "give the body mass in kg")
+    msg = (f"{spec.path.name}: no body mass given and no whole step measured: F = m (g + a) of the centre of "
+           f"mass over the window {window[0]:.3f}–{window[1]:.3f} s weighs the subject at {kg:.1f} kg "
+           f"(residual {resid:.1f} % BW), and the model takes it")
+    warnings.warn(msg)
+    notes.append(msg)
+    k = kg / model.total_mass
+    return model.replace(mass=model.mass * k, inertia=model.inertia * k), {**report, "model_kg": round(kg, 2)}

@@ -349,8 +349,26 @@ def test_mass_check_warns_and_takes_the_plates_mass(synthetic):
     out = mass_check(spec, pf, (1.3, 1.7), notes, whole_steps=(0.9, 2.2))
     assert out["model_kg"] == pytest.approx(weight, abs=0.01) and out["stated_kg"] is None
     assert "no body mass given: the plates weigh the subject" in notes[0]
-    with pytest.raises(UserError, match="missing, and the plates cannot weigh the subject"):
-        mass_check(spec, pf, (0.9, 2.2), [])
+    # no whole step either: no model mass yet (the subject's dynamics will weigh it)
+    out = mass_check(spec, pf, (0.9, 2.2), [])
+    assert out["model_kg"] is None and out["note"] == "no whole step is fully measured"
+
+
+def test_newtons_law_weighs_a_body_whose_mass_centre_moves():
+    from gaitfd.prep.mass import weigh_by_dynamics
+
+    # 1 kHz plates, 100 Hz markers; the centre of mass bobs ±25 mm twice a stride
+    tf = np.arange(0.0, 2.0, 1e-3)
+    t = tf[::10]
+    w = 2 * np.pi * 1.8
+    com = 0.95 + 0.025 * np.sin(w * t)
+    m = 63.4
+    fy = m * (9.81 - 0.025 * w ** 2 * np.sin(w * tf)) + np.random.default_rng(0).normal(0, 15, tf.size)
+    kg, resid = weigh_by_dynamics(t, com, tf, fy, (0.5, 0.8), cutoff_hz=6.0)
+    assert kg == pytest.approx(m, rel=0.005) and resid < 1.0
+    # the plates' mean over the same half step is off by more than the 5 % the mass check allows
+    sel = (tf >= 0.5) & (tf <= 0.8)
+    assert abs(fy[sel].mean() / 9.81 / m - 1) > 0.05
 
 
 def test_a_gap_too_long_to_fill_leaves_the_longer_side(tmp_path):

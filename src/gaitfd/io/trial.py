@@ -226,7 +226,7 @@ def _subject_from_c3d(c: Checker, spec: TrialSpec,
                       files: list[MarkerData | None]) -> tuple[TrialSpec, tuple[str, ...]]:
     """The spec with mass_kg and height_m the trial file leaves out taken from what its marker
     ``files`` state (C3D ``PROCESSING``; walk, then static), and a line saying so; without a mass
-    anywhere, it stays None: the plates will weigh the subject (:func:`gaitfd.prep.mass.mass_check`)."""
+    anywhere, it stays None: the plates (:func:`gaitfd.prep.mass.mass_check`) or the dynamics will weigh the subject."""
     if spec.mass_kg is not None and spec.height_m is not None:
         return spec, ()
     c3ds = [md for md in files if md is not None and md.source is not None

@@ -1,4 +1,5 @@
-"""The mass check: the plates weigh the subject against the trial file's ``mass_kg``."""
+"""The mass check: the plates weigh the subject against the trial file's ``mass_kg``; where no
+whole step is measured, the body's own dynamics weigh it (:func:`weigh_by_dynamics`)."""
 
 from __future__ import annotations
 
@@ -15,16 +16,19 @@ def mass_check(spec, forces: PreparedForces, window, notes: list[str], tolerance
     the longest fully measured stretch between two heel strikes, over which the body's vertical
     momentum comes back, so the mean force is the weight. Without one (a single stance on one
     plate) the window's mean is reported and the stated mass kept. With no mass stated
-    (``spec.mass_kg`` None) the plates' is the model's; without whole steps that is an error."""
+    (``spec.mass_kg`` None) the plates' is the model's; without whole steps ``model_kg`` is None:
+    the caller weighs the subject by its dynamics over the (fully measured) window."""
     span = window if whole_steps is None else whole_steps
     sel = (forces.time >= span[0]) & (forces.time <= span[1])
     fy = sum(forces.column(f, "fy")[sel] for f in forces.feet)
     plate_kg = float(np.nanmean(fy) / G) if np.isfinite(fy).any() else float("nan")
     if spec.mass_kg is None:
-        if whole_steps is None or not 20.0 <= plate_kg <= 300.0:
-            raise UserError(f"{spec.path}: mass_kg", "missing, and the plates cannot weigh the subject "
-                            + ("(no whole step is fully measured)" if whole_steps is None
-                               else f"(they read {plate_kg:.1f} kg)"), "give the body mass in kg")
+        if whole_steps is None:
+            return {"stated_kg": None, "plates_kg": None, "difference_percent": None, "model_kg": None,
+                    "span_s": [float(span[0]), float(span[1])], "note": "no whole step is fully measured"}
+        if not 20.0 <= plate_kg <= 300.0:
+            raise UserError(f"{spec.path}: mass_kg", f"missing, and the plates cannot weigh the subject "
+                            f"(they read {plate_kg:.1f} kg)", "give the body mass in kg")
         notes.append(f"{spec.path.name}: no body mass given: the plates weigh the subject at {plate_kg:.1f} kg "
                      f"over {span[0]:.3f}–{span[1]:.3f} s, and the model takes it")
         return {"stated_kg": None, "plates_kg": round(plate_kg, 2), "difference_percent": None,
@@ -40,3 +44,23 @@ def mass_check(spec, forces: PreparedForces, window, notes: list[str], tolerance
                      f"{plate_kg:.1f} kg over {span[0]:.3f}–{span[1]:.3f} s ({100 * diff:+.0f} %): the model "
                      "takes the plates' mass (check the stated mass)")
     return out
+
+
+def weigh_by_dynamics(t, com_y, t_force, fy, span, cutoff_hz: float) -> tuple[float, float]:
+    """Body mass (kg) and the fit's RMS residual (% of that body weight) from Newton's law on the
+    vertical, F_y(t) = m (g + ÿ_com(t)), in least squares over ``span`` (s, s), where every foot
+    on the ground is measured: ``com_y`` (n,) m the centre of mass's height at times ``t`` (s;
+    from the low-passed coordinates: it does not depend on the mass), ``fy`` the total vertical
+    ground reaction (N) at ``t_force`` (s), low-passed here at the kinematics' ``cutoff_hz``."""
+    from .signal import lowpass
+
+    t, t_force = np.asarray(t, float), np.asarray(t_force, float)
+    rate = 1.0 / float(np.median(np.diff(t_force)))
+    f = lowpass(np.nan_to_num(np.asarray(fy, float)), rate, cutoff_hz) if cutoff_hz < rate / 2 else fy
+    acc = np.gradient(np.gradient(np.asarray(com_y, float), t), t)
+    sel = (t >= span[0]) & (t <= span[1]) & np.isfinite(acc)
+    g_eff, f_t = G + acc[sel], np.interp(t[sel], t_force, f)
+    if sel.sum() < 3:
+        return float("nan"), float("nan")
+    m = float(np.dot(f_t, g_eff) / np.dot(g_eff, g_eff))
+    return m, float(100 * np.sqrt(np.mean((f_t - m * g_eff) ** 2)) / (m * G))
