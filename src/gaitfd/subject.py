@@ -25,7 +25,7 @@ from .model.segments import Model
 from .prep.events import flight_phases
 from .prep.heading import find_heading, rotate_forces
 from .prep.marker_span import complete_span, used_span
-from .prep.mass import mass_check, weigh_by_dynamics
+from .prep.mass import dynamics_check, mass_check, weigh_by_dynamics
 from .prep.plates import assign_plates
 from .prep.prepare import PreparedForces, prepare_forces
 from .prep.sagittal import check_level_ground, ground_level
@@ -306,7 +306,8 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
         warnings.warn(msg)
         notes.append(msg)
     mass = c.inputs.get("mass_check", {}).get("model_kg", spec.mass_kg)
-    model, _ = build_subject_model(mmap, static, PROVISIONAL_KG if mass is None else mass,
+    built_kg = PROVISIONAL_KG if mass is None else mass
+    model, _ = build_subject_model(mmap, static, built_kg,
                                    spec.sex, forces.ground_y_m, spec.height_m, name=spec.name, motion_lm=mlm,
                                    static_lm=slm)
     t = np.asarray(markers.time, float)
@@ -334,7 +335,7 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     z_ik = res.z
     z_f = lowpass(z_ik, markers.rate_hz, spec.lowpass_hz, axis=0)
     motion = SplineTrajectory(t, z_f)
-    model, mass_report = _weighed(model, spec, c.inputs.get("mass_check", {}), t, z_f, forces, window, notes)
+    model, mass_report = _weighed(model, built_kg, spec, c.inputs.get("mass_check", {}), t, z_f, forces, window, notes)
     fy = {f: np.nan_to_num(np.interp(t, forces.time, forces.feet[f][:, 1], left=0.0, right=0.0)) for f in forces.feet}
     model, ends, sole_report = soles_from_walk(model, t, z_f, fy, c.facing)
     inputs = {**c.inputs, **sole_report, "mass_check": mass_report}
@@ -349,27 +350,21 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
                    markers)
 
 
-def _weighed(model: Model, spec, report: dict, t, z, forces: PreparedForces, window, notes: list):
-    """The model with the mass the dynamics give (F_y = m (g + ÿ_com) over the window,
-    :func:`gaitfd.prep.mass.weigh_by_dynamics`) where the plates could not weigh the subject and
-    no mass is stated (its segments' masses and inertias scaled), and the mass check's report with
-    that weighing beside the plates' (``dynamics_kg``, ``dynamics_residual_percent_bw``)."""
+def _weighed(model: Model, built_kg: float, spec, report: dict, t, z, forces: PreparedForces, window, notes: list):
+    """The model (built for ``built_kg``) with the mass the mass check settles on once the dynamics
+    have weighed the subject (:func:`gaitfd.prep.mass.dynamics_check`; its segments' masses and
+    inertias scaled), and the check's report."""
     from .model.kinematics import points_world
 
     seg = np.arange(model.nseg)
     com_y = np.array([points_world(model, zi, seg, model.com)[:, 1] @ model.mass for zi in z]) / model.total_mass
     fy = sum(np.nan_to_num(forces.column(f, "fy")) for f in forces.feet)
     kg, resid = weigh_by_dynamics(t, com_y, forces.time, fy, window, spec.lowpass_hz)
-    report = {**report, "dynamics_kg": round(kg, 2), "dynamics_residual_percent_bw": round(resid, 1)}
-    if report.get("model_kg") is not None:
+    n = len(notes)
+    report = dynamics_check(report, kg, resid, spec, window, notes)
+    for msg in notes[n:]:
+        warnings.warn(msg)
+    if report["model_kg"] == built_kg:
         return model, report
-    if not 20.0 <= kg <= 300.0:
-        raise UserError(f"{spec.path}: mass_kg", "missing; no whole step is fully measured and the body's "
-                        f"dynamics over the window weigh {kg:.1f} kg", "give the body mass in kg")
-    msg = (f"{spec.path.name}: no body mass given and no whole step measured: F = m (g + a) of the centre of "
-           f"mass over the window {window[0]:.3f}–{window[1]:.3f} s weighs the subject at {kg:.1f} kg "
-           f"(residual {resid:.1f} % BW), and the model takes it")
-    warnings.warn(msg)
-    notes.append(msg)
-    k = kg / model.total_mass
-    return model.replace(mass=model.mass * k, inertia=model.inertia * k), {**report, "model_kg": round(kg, 2)}
+    k = report["model_kg"] / built_kg
+    return model.replace(mass=model.mass * k, inertia=model.inertia * k), report

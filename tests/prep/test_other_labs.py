@@ -409,3 +409,27 @@ def test_a_subject_who_travels_walks_overground():
         assert travel_speed(t, md.mean(names)) == pytest.approx(want, abs=0.06)
     still = MarkerData(time=t, names=names, xyz=np.stack([sway + [0, 0.95, 0]] * 4, 1), rate_hz=100.0)
     assert travel_speed(t, still.mean(names)) < TRAVEL_MPS
+
+
+def test_without_whole_steps_the_dynamics_settle_the_models_mass():
+    from types import SimpleNamespace
+
+    from gaitfd.prep.mass import dynamics_check
+
+    spec = SimpleNamespace(path=Path("t.toml"))
+    one_stance = {"stated_kg": 75.0, "plates_kg": 70.5, "model_kg": 75.0, "whole_steps": False}
+    notes = []
+    # within 10 %: the stated mass stays (the plates' mean over one stance is not the weight)
+    out = dynamics_check(one_stance, 72.8, 2.6, spec, (0.18, 0.58), notes)
+    assert out["model_kg"] == 75.0 and out["dynamics_kg"] == 72.8 and not notes
+    # a mass stated in pounds: the dynamics' is the model's, with a warning
+    out = dynamics_check({**one_stance, "stated_kg": 165.0, "model_kg": 165.0}, 74.9, 2.6, spec, (0.18, 0.58), notes)
+    assert out["model_kg"] == 74.9 and "mass_kg = 165 kg but" in notes[0] and "-55 %" in notes[0]
+    # none stated: the dynamics' mass; implausible, an error naming mass_kg
+    out = dynamics_check({**one_stance, "stated_kg": None, "model_kg": None}, 74.9, 2.6, spec, (0.18, 0.58), [])
+    assert out["model_kg"] == 74.9
+    with pytest.raises(UserError, match="mass_kg"):
+        dynamics_check({**one_stance, "stated_kg": None, "model_kg": None}, 4.0, 60.0, spec, (0.18, 0.58), [])
+    # whole steps measured: the plates decided; the dynamics' weighing is reported only
+    out = dynamics_check({**one_stance, "whole_steps": True}, 90.0, 2.6, spec, (0.18, 0.58), notes[:0])
+    assert out["model_kg"] == 75.0 and out["dynamics_kg"] == 90.0

@@ -9,6 +9,10 @@ from ..errors import UserError
 from ..model.segments import GRAVITY as G
 from .prepare import PreparedForces
 
+#: a stated mass this far (fraction) off the dynamics' weighing is replaced by it (no whole step
+#: measured; the dynamics weigh the corpus and benchmarks/extra trials within 6 % of the plates)
+DYNAMICS_TOLERANCE = 0.10
+
 
 def mass_check(spec, forces: PreparedForces, window, notes: list[str], tolerance: float = 0.05,
                whole_steps=None) -> dict:
@@ -25,17 +29,19 @@ def mass_check(spec, forces: PreparedForces, window, notes: list[str], tolerance
     if spec.mass_kg is None:
         if whole_steps is None:
             return {"stated_kg": None, "plates_kg": None, "difference_percent": None, "model_kg": None,
-                    "span_s": [float(span[0]), float(span[1])], "note": "no whole step is fully measured"}
+                    "span_s": [float(span[0]), float(span[1])], "whole_steps": False,
+                    "note": "no whole step is fully measured"}
         if not 20.0 <= plate_kg <= 300.0:
             raise UserError(f"{spec.path}: mass_kg", f"missing, and the plates cannot weigh the subject "
                             f"(they read {plate_kg:.1f} kg)", "give the body mass in kg")
         notes.append(f"{spec.path.name}: no body mass given: the plates weigh the subject at {plate_kg:.1f} kg "
                      f"over {span[0]:.3f}–{span[1]:.3f} s, and the model takes it")
         return {"stated_kg": None, "plates_kg": round(plate_kg, 2), "difference_percent": None,
-                "model_kg": round(plate_kg, 2), "span_s": [float(span[0]), float(span[1])]}
+                "model_kg": round(plate_kg, 2), "span_s": [float(span[0]), float(span[1])], "whole_steps": True}
     diff = plate_kg / spec.mass_kg - 1.0
     out = {"stated_kg": spec.mass_kg, "plates_kg": round(plate_kg, 2), "difference_percent": round(100 * diff, 1),
-           "model_kg": spec.mass_kg, "span_s": [float(span[0]), float(span[1])]}
+           "model_kg": spec.mass_kg, "span_s": [float(span[0]), float(span[1])],
+           "whole_steps": whole_steps is not None}
     if whole_steps is None:
         out["note"] = "no whole step is fully measured: the plates' mean is not the weight; mass_kg kept"
     elif np.isfinite(diff) and abs(diff) > tolerance:
@@ -64,3 +70,29 @@ def weigh_by_dynamics(t, com_y, t_force, fy, span, cutoff_hz: float) -> tuple[fl
         return float("nan"), float("nan")
     m = float(np.dot(f_t, g_eff) / np.dot(g_eff, g_eff))
     return m, float(100 * np.sqrt(np.mean((f_t - m * g_eff) ** 2)) / (m * G))
+
+
+def dynamics_check(report: dict, kg: float, residual_percent_bw: float, spec, window, notes: list[str],
+                   tolerance: float = DYNAMICS_TOLERANCE) -> dict:
+    """The mass check's ``report`` with the dynamics' weighing (:func:`weigh_by_dynamics`, ``kg``)
+    beside the plates'; where no whole step is measured it decides the model's mass: the dynamics'
+    when none is stated, or when the stated one is more than ``tolerance`` off it (a warning in
+    ``notes`` either way)."""
+    out = {**report, "dynamics_kg": round(kg, 2), "dynamics_residual_percent_bw": round(residual_percent_bw, 1)}
+    if report.get("whole_steps", True):
+        return out
+    stated = report.get("stated_kg")
+    plausible = 20.0 <= kg <= 300.0
+    how = (f"F = m (g + a) of the centre of mass over the window {window[0]:.3f}–{window[1]:.3f} s weighs the "
+           f"subject at {kg:.1f} kg (residual {residual_percent_bw:.1f} % BW)")
+    if stated is None:
+        if not plausible:
+            raise UserError(f"{spec.path}: mass_kg", f"missing; no whole step is fully measured and the "
+                            f"body's dynamics over the window weigh {kg:.1f} kg", "give the body mass in kg")
+        notes.append(f"{spec.path.name}: no body mass given and no whole step measured: {how}, and the model takes it")
+        return {**out, "model_kg": round(kg, 2)}
+    if plausible and abs(kg / stated - 1.0) > tolerance:
+        notes.append(f"{spec.path.name}: mass_kg = {stated:g} kg but {how} ({100 * (kg / stated - 1):+.0f} %): "
+                     "the model takes that mass (check the stated mass)")
+        return {**out, "model_kg": round(kg, 2)}
+    return out
