@@ -441,6 +441,9 @@ def test_mass_and_height_from_the_c3d(tmp_path):
                           '[forces]\nplates = {r = [0, 2], l = 1}\n')
     trial = load_trial(load_trial_spec(trial_file))  # no mass anywhere: the plates will weigh the subject
     assert trial.spec.mass_kg is None and trial.info == ()
+    write_c3d(tmp_path / "walk.c3d", processing={"BodyMass": 71.0})  # as some exporters spell it
+    trial = load_trial(load_trial_spec(trial_file))
+    assert trial.spec.mass_kg == pytest.approx(71.0) and "PROCESSING:Bodymass" in trial.info[0]
 
 
 def test_duplicate_labels_keep_the_point_captured_longest():

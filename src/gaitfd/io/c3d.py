@@ -102,12 +102,13 @@ def plates_vertical_axis(c3d, path: Path) -> str:
 
 def _stated_subject(params: Mapping) -> dict[str, float]:
     """What a C3D file states about its subject (Vicon, pyCGM2: ``PROCESSING:Bodymass`` kg,
-    ``PROCESSING:Height`` mm or m): {"mass_kg": …, "height_m": …}, each only when given and > 0."""
+    ``PROCESSING:Height`` mm or m, in any case): {"mass_kg": …, "height_m": …}, each only when given and > 0."""
     proc = params["PROCESSING"] if "PROCESSING" in params else {}
+    names = {k.upper(): k for k in proc if isinstance(k, str)}  # C3D names are case-blind: BodyMass too
     out = {}
-    for key, name in (("mass_kg", "Bodymass"), ("height_m", "Height")):
+    for key, name in (("mass_kg", "BODYMASS"), ("height_m", "HEIGHT")):
         try:
-            v = float(_value(proc, name, 0.0))
+            v = float(_value(proc, names.get(name, name), 0.0))
         except (TypeError, ValueError):
             continue
         if np.isfinite(v) and v > 0:
