@@ -18,7 +18,7 @@ from .model.landmarks import fill_from_clusters, motion_landmarks, static_landma
 from .model.map_roles import foot_markers, pelvis_sides, static_names
 from .model.marker_checks import check_marker_data, upright
 from .model.markers import (
-    MarkerMap, choose_marker_map, load_marker_map, match_marker_case, missing_segments, resolve_marker_map,
+    LEG_OF_HEIGHT, MarkerMap, choose_marker_map, load_marker_map, match_marker_case, missing_segments, resolve_marker_map,
 )
 from .model.scaling import asymmetry_notes, build_subject_model, foot_landmark_locals
 from .model.segments import Model
@@ -238,6 +238,12 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     if hip_notes:
         info.extend(hip_notes)
         inputs["hip_centres"] = hip_notes
+    if _height_from_file_off(spec, trial.info, slm, notes):
+        inputs["subject"]["height_m"] = None   # what the model is built with
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            slm = static_landmarks(mmap, static, None, motion=markers, height_sides="r" if from_walk else "rl")
+            mlm = motion_landmarks(mmap, static, markers, slm)
     points = _foot_points(mlm)
     if raw_forces.plates and not raw_forces.feet:
         raw_forces, contacts = assign_plates(raw_forces, markers.time, points)
@@ -284,6 +290,25 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     return CheckedInputs(mmap, markers, static, slm, mlm, forces, window, inputs, tuple(notes), tuple(info), facing)
 
 
+def _height_from_file_off(spec, info, slm: dict, notes: list, tolerance: float = 1.33) -> bool:
+    """Whether the height a C3D states (``PROCESSING:Height``, not the trial file) is more than
+    ``tolerance`` × off the stature the static pose's legs give (thigh + shank =
+    ``LEG_OF_HEIGHT`` × stature; a placeholder, say 1 for 1.80 m): then a note says so, and the
+    legs' stature is used instead."""
+    line = next((x for x in info if x.startswith("height ") and "PROCESSING:Height" in x), None)
+    legs = [np.linalg.norm(slm[f"{s}_hip"] - slm[f"{s}_knee"]) + np.linalg.norm(slm[f"{s}_knee"] - slm[f"{s}_ankle"])
+            for s in "rl" if all(f"{s}_{k}" in slm for k in ("hip", "knee", "ankle"))]
+    if line is None or not legs or not spec.height_m:
+        return False
+    stature = float(np.mean(legs)) / LEG_OF_HEIGHT
+    if 1 / tolerance <= spec.height_m / stature <= tolerance:
+        return False
+    notes.append(f"{line.split(' from ')[1].split(' (')[0]} states a height of {spec.height_m:.2f} m "
+                 f"(PROCESSING:Height), but its legs give a stature of {stature:.2f} m: the stated height is "
+                 "not used (set height_m in the trial file if it is right)")
+    return True
+
+
 def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subject:
     """Build the model and the captured motion of a loaded trial (no output is written).
 
@@ -308,7 +333,8 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     mass = c.inputs.get("mass_check", {}).get("model_kg", spec.mass_kg)
     built_kg = PROVISIONAL_KG if mass is None else mass
     model, _ = build_subject_model(mmap, static, built_kg,
-                                   spec.sex, forces.ground_y_m, spec.height_m, name=spec.name, motion_lm=mlm,
+                                   spec.sex, forces.ground_y_m, c.inputs["subject"]["height_m"], name=spec.name,
+                                   motion_lm=mlm,
                                    static_lm=slm)
     t = np.asarray(markers.time, float)
     v, g = forces.belt_speed_mps, forces.ground_y_m
