@@ -14,13 +14,14 @@ from .errors import UserError
 from .io.data import MarkerData, turned_markers
 from .io.trial import Trial
 from .model import ik
+from .model.kinematics import com_height
 from .model.landmarks import fill_from_clusters, motion_landmarks, static_landmarks
 from .model.map_roles import foot_markers, pelvis_sides, static_names
 from .model.marker_checks import check_marker_data, upright
 from .model.markers import (
-    LEG_OF_HEIGHT, MarkerMap, choose_marker_map, load_marker_map, match_marker_case, missing_segments, resolve_marker_map,
+    MarkerMap, choose_marker_map, load_marker_map, match_marker_case, missing_segments, resolve_marker_map,
 )
-from .model.scaling import asymmetry_notes, build_subject_model, foot_landmark_locals
+from .model.scaling import asymmetry_notes, build_subject_model, foot_landmark_locals, stated_height_off
 from .model.segments import Model
 from .prep.events import flight_phases
 from .prep.heading import find_heading, rotate_forces
@@ -238,7 +239,7 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     if hip_notes:
         info.extend(hip_notes)
         inputs["hip_centres"] = hip_notes
-    if _height_from_file_off(spec, trial.info, slm, notes):
+    if stated_height_off(spec.height_m, trial.info, slm, notes):
         inputs["subject"]["height_m"] = None   # what the model is built with
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -288,25 +289,6 @@ def check_inputs(trial: Trial) -> CheckedInputs:
     for n in notes:
         warnings.warn(n)
     return CheckedInputs(mmap, markers, static, slm, mlm, forces, window, inputs, tuple(notes), tuple(info), facing)
-
-
-def _height_from_file_off(spec, info, slm: dict, notes: list, tolerance: float = 1.33) -> bool:
-    """Whether the height a C3D states (``PROCESSING:Height``, not the trial file) is more than
-    ``tolerance`` × off the stature the static pose's legs give (thigh + shank =
-    ``LEG_OF_HEIGHT`` × stature; a placeholder, say 1 for 1.80 m): then a note says so, and the
-    legs' stature is used instead."""
-    line = next((x for x in info if x.startswith("height ") and "PROCESSING:Height" in x), None)
-    legs = [np.linalg.norm(slm[f"{s}_hip"] - slm[f"{s}_knee"]) + np.linalg.norm(slm[f"{s}_knee"] - slm[f"{s}_ankle"])
-            for s in "rl" if all(f"{s}_{k}" in slm for k in ("hip", "knee", "ankle"))]
-    if line is None or not legs or not spec.height_m:
-        return False
-    stature = float(np.mean(legs)) / LEG_OF_HEIGHT
-    if 1 / tolerance <= spec.height_m / stature <= tolerance:
-        return False
-    notes.append(f"{line.split(' from ')[1].split(' (')[0]} states a height of {spec.height_m:.2f} m "
-                 f"(PROCESSING:Height), but its legs give a stature of {stature:.2f} m: the stated height is "
-                 "not used (set height_m in the trial file if it is right)")
-    return True
 
 
 def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subject:
@@ -361,7 +343,15 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     z_ik = res.z
     z_f = lowpass(z_ik, markers.rate_hz, spec.lowpass_hz, axis=0)
     motion = SplineTrajectory(t, z_f)
-    model, mass_report = _weighed(model, built_kg, spec, c.inputs.get("mass_check", {}), t, z_f, forces, window, notes)
+    n_notes = len(notes)
+    mass_report = dynamics_check(c.inputs.get("mass_check", {}), *weigh_by_dynamics(
+        t, com_height(model, z_f), forces.time, sum(np.nan_to_num(forces.column(f, "fy")) for f in forces.feet),
+        window, spec.lowpass_hz), spec, window, notes)
+    for msg in notes[n_notes:]:
+        warnings.warn(msg)
+    if mass_report["model_kg"] != built_kg:   # the dynamics weighed the subject: scale the segments
+        k = mass_report["model_kg"] / built_kg
+        model = model.replace(mass=model.mass * k, inertia=model.inertia * k)
     fy = {f: np.nan_to_num(np.interp(t, forces.time, forces.feet[f][:, 1], left=0.0, right=0.0)) for f in forces.feet}
     model, ends, sole_report = soles_from_walk(model, t, z_f, fy, c.facing)
     inputs = {**c.inputs, **sole_report, "mass_check": mass_report}
@@ -375,22 +365,3 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
                    dict(zip(res.names, map(float, res.rmse_m))), tuple(fixed), tuple(notes), inputs, ends,
                    markers)
 
-
-def _weighed(model: Model, built_kg: float, spec, report: dict, t, z, forces: PreparedForces, window, notes: list):
-    """The model (built for ``built_kg``) with the mass the mass check settles on once the dynamics
-    have weighed the subject (:func:`gaitfd.prep.mass.dynamics_check`; its segments' masses and
-    inertias scaled), and the check's report."""
-    from .model.kinematics import points_world
-
-    seg = np.arange(model.nseg)
-    com_y = np.array([points_world(model, zi, seg, model.com)[:, 1] @ model.mass for zi in z]) / model.total_mass
-    fy = sum(np.nan_to_num(forces.column(f, "fy")) for f in forces.feet)
-    kg, resid = weigh_by_dynamics(t, com_y, forces.time, fy, window, spec.lowpass_hz)
-    n = len(notes)
-    report = dynamics_check(report, kg, resid, spec, window, notes)
-    for msg in notes[n:]:
-        warnings.warn(msg)
-    if report["model_kg"] == built_kg:
-        return model, report
-    k = report["model_kg"] / built_kg
-    return model.replace(mass=model.mass * k, inertia=model.inertia * k), report

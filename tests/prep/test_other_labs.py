@@ -436,17 +436,15 @@ def test_without_whole_steps_the_dynamics_settle_the_models_mass():
 
 
 def test_a_placeholder_height_in_a_c3d_gives_way_to_the_legs():
-    from types import SimpleNamespace
-
-    from gaitfd.subject import _height_from_file_off
+    from gaitfd.model.scaling import stated_height_off
 
     # legs of a 1.78 m adult: thigh 0.43 m, shank 0.444 m (0.491 of the stature together)
     slm = {f"{s}_{k}": np.array(p) for s in "rl" for k, p in
            (("hip", [0.0, 0.93, 0.0]), ("knee", [0.0, 0.50, 0.0]), ("ankle", [0.0, 0.056, 0.0]))}
     info = ("height 1 m from walk.c3d (PROCESSING:Height)",)
     notes = []
-    assert _height_from_file_off(SimpleNamespace(height_m=1.0), info, slm, notes)
+    assert stated_height_off(1.0, info, slm, notes)
     assert "walk.c3d states a height of 1.00 m" in notes[0] and "stature of 1.78 m" in notes[0]
     # a height within a third of the legs' stays; so does one the trial file gives, however far off
-    assert not _height_from_file_off(SimpleNamespace(height_m=1.60), info, slm, [])
-    assert not _height_from_file_off(SimpleNamespace(height_m=1.0), (), slm, [])
+    assert not stated_height_off(1.60, info, slm, [])
+    assert not stated_height_off(1.0, (), slm, [])

@@ -147,6 +147,13 @@ def points_world(model: Model, z, seg, local) -> np.ndarray:
     return out
 
 
+def com_height(model: Model, Z) -> np.ndarray:
+    """(n,) m the whole body's centre-of-mass height for every row of Z (n, ndof)."""
+    seg = np.arange(model.nseg)
+    return np.array([points_world(model, z, seg, model.com)[:, 1] @ model.mass for z in np.asarray(Z, float)]) \
+        / model.total_mass
+
+
 def model_points(model: Model, z) -> np.ndarray:
     """The model's RMSE points (npts, 2) m (joint centres and segment ends) at z."""
     return points_world(model, z, model.point_seg, model.point_local)

@@ -22,15 +22,22 @@ def _mean_of(md: MarkerData, names, where) -> np.ndarray:
     return np.nanmean(md.xyz[:, [md.names.index(n) for n in names], :].mean(axis=1), axis=0)
 
 
+def legs_stature(lm: dict, sides: str = "rl") -> float | None:
+    """The stature (m) the legs' landmarks {name: (3,) m} of ``sides`` give (thigh + shank =
+    ``LEG_OF_HEIGHT`` × stature, Winter's proportions); None without hip, knee and ankle."""
+    legs = [np.linalg.norm(lm[f"{s}_hip"] - lm[f"{s}_knee"]) + np.linalg.norm(lm[f"{s}_knee"] - lm[f"{s}_ankle"])
+            for s in sides if all(f"{s}_{k}" in lm for k in ("hip", "knee", "ankle"))]
+    return float(np.mean(legs)) / LEG_OF_HEIGHT if legs else None
+
+
 def _height(out: dict, height_m: float | None, source, sides: str = "rl") -> float:
     if height_m:
         return float(height_m)
-    legs = [np.linalg.norm(out[f"{s}_hip"] - out[f"{s}_knee"]) + np.linalg.norm(out[f"{s}_knee"] - out[f"{s}_ankle"])
-            for s in sides if all(f"{s}_{k}" in out for k in ("hip", "knee", "ankle"))]
-    if not legs:
+    stature = legs_stature(out, sides)
+    if stature is None:
         raise UserError(str(source or "static"), "the body height is needed to place the neck above the hips",
                         "set height_m in the trial file, or give the map knee and ankle landmarks")
-    return float(np.mean(legs)) / LEG_OF_HEIGHT
+    return stature
 
 
 def static_landmarks(mmap: MarkerMap, static: MarkerData, height_m: float | None = None,

@@ -8,7 +8,7 @@ import numpy as np
 from ..errors import UserError
 from ..io.data import MarkerData
 from .human import HumanGeometry, build_human
-from .landmarks import static_landmarks
+from .landmarks import legs_stature, static_landmarks
 from .markers import MarkerMap
 from .segments import Model
 
@@ -196,3 +196,18 @@ def foot_landmark_locals(lm: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
             if f"{s}_{k}" in lm and f"{s}_ankle" in lm:
                 out[f"{s}_{k}"] = _sag(lm[f"{s}_{k}"]) - _sag(lm[f"{s}_ankle"])
     return out
+
+
+def stated_height_off(height_m: float | None, info, lm: dict, notes: list, tolerance: float = 1.33) -> bool:
+    """Whether the height a C3D states (``PROCESSING:Height``, as ``info`` says; not the trial
+    file's) is more than ``tolerance`` × off the stature the static pose's legs give
+    (:func:`~gaitfd.model.landmarks.legs_stature`; a placeholder, say 1 for 1.80 m): then a note
+    says so, and the caller uses the legs' stature instead."""
+    line = next((x for x in info if x.startswith("height ") and "PROCESSING:Height" in x), None)
+    stature = legs_stature(lm)
+    if line is None or stature is None or not height_m or 1 / tolerance <= height_m / stature <= tolerance:
+        return False
+    notes.append(f"{line.split(' from ')[1].split(' (')[0]} states a height of {height_m:.2f} m "
+                 f"(PROCESSING:Height), but its legs give a stature of {stature:.2f} m: the stated height is "
+                 "not used (set height_m in the trial file if it is right)")
+    return True

@@ -62,12 +62,14 @@ def weigh_by_dynamics(t, com_y, t_force, fy, span, cutoff_hz: float) -> tuple[fl
 
     t, t_force = np.asarray(t, float), np.asarray(t_force, float)
     rate = 1.0 / float(np.median(np.diff(t_force)))
-    f = lowpass(np.nan_to_num(np.asarray(fy, float)), rate, cutoff_hz) if cutoff_hz < rate / 2 else fy
+    f = np.nan_to_num(np.asarray(fy, float))
+    if cutoff_hz < rate / 2:
+        f = lowpass(f, rate, cutoff_hz)
     acc = np.gradient(np.gradient(np.asarray(com_y, float), t), t)
     sel = (t >= span[0]) & (t <= span[1]) & np.isfinite(acc)
-    g_eff, f_t = G + acc[sel], np.interp(t[sel], t_force, f)
     if sel.sum() < 3:
         return float("nan"), float("nan")
+    g_eff, f_t = G + acc[sel], np.interp(t[sel], t_force, f)
     m = float(np.dot(f_t, g_eff) / np.dot(g_eff, g_eff))
     return m, float(100 * np.sqrt(np.mean((f_t - m * g_eff) ** 2)) / (m * G))
 
