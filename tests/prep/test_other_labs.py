@@ -171,6 +171,26 @@ def test_a_plate_under_both_feet_makes_the_forces_unknown_from_then():
     assert np.isfinite(out.feet["r"].force[ta < 0.48]).all()
 
 
+def test_a_plate_two_feet_step_onto_in_turn_goes_to_the_first():
+    # a child's short steps: the left lands at x = 0.25 (0.1 s), the right beside it at x = 0.5
+    # (0.3 s, before the left leaves at 0.45); the CoP follows the load from one to the other
+    ta = np.arange(0, 1.2, 0.001)
+    tm = np.arange(0, 1.2, 0.01)
+    l = np.c_[np.where(tm < 0.1, -0.3, 0.25), np.where((tm >= 0.1) & (tm <= 0.45), 0.05, 0.2), np.full(tm.size, -0.08)]
+    r = np.c_[np.where(tm < 0.3, -0.5, 0.5), np.where((tm >= 0.3) & (tm <= 1.0), 0.05, 0.2), np.full(tm.size, 0.08)]
+    fy = np.where((ta >= 0.1) & (ta <= 1.0), 600.0, 0.0)
+    x = np.interp(ta, [0.1, 0.3, 0.45, 1.0], [0.25, 0.25, 0.5, 0.5])
+    z = np.interp(ta, [0.1, 0.3, 0.45, 1.0], [-0.08, -0.08, 0.08, 0.08])
+    plate = FootWrench(force=np.c_[np.zeros_like(ta), fy, np.zeros_like(ta)], point=np.c_[x, np.zeros_like(ta), z],
+                       torque=np.zeros((ta.size, 3)))
+    fd = ForceData(time=ta, plates=(plate,), plate_corners=(_corners(0, 0.6, -0.25, 0.25),))
+    # over the whole contact the CoP sits nearer the right foot (mean x 0.43); it landed second
+    out, contacts = assign_plates(fd, tm, {"r": {"heel": r, "toe": r}, "l": {"heel": l, "toe": l}})
+    assert contacts[0].foot == "l" and contacts[0].shared_from_s == pytest.approx(0.3, abs=0.011)
+    during = (ta > 0.32) & (ta < 1.0)  # to the contact's end
+    assert np.isfinite(out.feet["l"].force[ta < 0.28]).all() and np.isnan(out.feet["l"].force[during]).all()
+
+
 def _gait(t, hs, stance=0.62, period=1.1):
     """Kinematic contact masks from heel-strike lists per foot."""
     return {f: np.any([(t >= h) & (t <= h + stance) for h in hs[f]], axis=0) for f in hs}

@@ -2,8 +2,10 @@
 
 A contact is a run of a plate's vertical force above ``on_N`` (hysteresis, as the gait events).
 It goes to the foot whose mid-foot point (mean of its ankle, heel and toe landmarks) is nearest,
-horizontally, to the plate's centre of pressure over the contact; the CoP is read only while the
-plate is loaded (on an unloaded plate it is meaningless). A foot may land on several plates and a
+horizontally, to the plate's centre of pressure over the contact's first ``EARLY_S`` (the foot
+that landed on it: a child's short steps can bring the other foot onto the same plate before
+the first one leaves); the CoP is read only while the plate is loaded (on an unloaded plate it
+is meaningless). A foot may land on several plates and a
 plate may carry either foot in turn. When, during a contact, the *other* foot also stands on the
 plate (its heel or toe inside the plate's outline and down on the ground), the plate's force can
 no longer be split: from then to the contact's end both feet's forces are unknown (NaN), which
@@ -22,12 +24,14 @@ from gaitfd.io.trc import true_runs
 from gaitfd.prep.events import contact_intervals
 
 FEET = ("r", "l")
+EARLY_S = 0.1   # s: the start of a contact, whose centre of pressure says which foot landed
 
 
 @dataclass(frozen=True)
 class PlateContact:
     """One plate contact: plate (0-based), start_s / end_s, the foot it went to, the mean CoP
-    distance to that foot's mid-foot point and to the other foot (m), and shared_from_s: when the
+    distance to that foot's mid-foot point and to the other foot over the contact's first
+    ``EARLY_S`` (m), and shared_from_s: when the
     other foot stepped onto the plate too (None if never)."""
 
     plate: int
@@ -94,9 +98,11 @@ def assign_plates(forces: ForceData, time_m: np.ndarray, foot_points: dict[str, 
             frames = (time_m >= iv.start) & (time_m <= iv.end)
             if not frames.any():  # a contact between two marker frames
                 frames[np.argmin(np.abs(time_m - 0.5 * (iv.start + iv.end)))] = True
+            early = frames & (time_m <= iv.start + EARLY_S)
+            early = early if early.any() else frames
             dist = {}
             for f in FEET:
-                d = np.hypot(*(cop[frames] - mid[f][frames])[:, [0, 2]].T)
+                d = np.hypot(*(cop[early] - mid[f][early])[:, [0, 2]].T)
                 dist[f] = float(np.nanmean(d)) if np.isfinite(d).any() else np.inf
             found.append((k, iv, min(FEET, key=lambda f: dist[f]), dist, frames))
     contacts: list[PlateContact] = []
