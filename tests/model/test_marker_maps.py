@@ -568,3 +568,37 @@ def test_the_benchmark_maps_written_from_the_readme_load(path):
     mmap = load_marker_map(path)
     assert {"r_hip", "l_hip", "r_knee", "l_knee", "r_ankle", "l_ankle", "r_heel", "l_heel", "r_toe", "l_toe",
             "neck"} <= set(mmap.landmarks)
+
+
+def test_a_plug_in_gait_set_without_heel_markers_gets_its_heels_behind_the_ankles():
+    names = {k: v for k, v in pig_markers(lower_only=True).items() if k not in ("RHEE", "LHEE")}
+    static = md(names, name="static.c3d")
+    mmap, _ = resolve_marker_map(load_marker_map("plug-in-gait"), static, static)
+    assert mmap.landmarks["r_heel"].static["method"] == "behind_ankle"
+    assert mmap.landmarks["r_toe"].clusters == (("RTOE",),)
+    slm = static_landmarks(mmap, static)
+    # 0.40 of the ankle → toe run behind the ankle marker, at the toe marker's height
+    np.testing.assert_allclose(slm["r_heel"], [0.03 - 0.4 * 0.14, 0.03, 0.11 + 0.4 * 0.02], atol=1e-12)
+    # through the walk it turns with the ankle → toe line in the sagittal plane (here 25° toe-down)
+    a = np.radians(-25.0)
+    R = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+    ank, toe = np.array(names["RANK"]), np.array(names["RTOE"])
+    shift = np.array([0.8, 0.02, 0.0])
+    walk = md({**names, "RANK": ank + shift, "RTOE": ank + shift + R @ (toe - ank)})
+    mlm = motion_landmarks(mmap, static, walk, slm)
+    np.testing.assert_allclose(mlm["r_heel"][0], ank + shift + R @ (slm["r_heel"] - ank), atol=1e-12)
+    model, geom = build_subject_model(mmap, static, 70.0, height_m=1.75)
+    assert 0.15 < geom.toe[0] - geom.heel[0] < 0.21
+
+
+def test_behind_ankle_heels_are_checked(tmp_path):
+    base = """
+    [landmarks.r_heel]
+    static = {method = "behind_ankle", ankle = ["RANK"], toe = ["RTOE"]%s}
+    clusters = [%s]
+    """
+    for extra, clusters, words in ((", fraction = 2.0", '["RANK", "RTOE"]', "0.1–1.0"),
+                                   ("", '["RTOE", "RANK"]', "carried by its ankle and toe"),
+                                   (", toe_m = 1", '["RANK", "RTOE"]', "unknown key")):
+        with pytest.raises(UserError, match=words):
+            load_marker_map(write_map(tmp_path, base % (extra, clusters)))

@@ -10,8 +10,8 @@ from ..errors import UserError
 from ..io.data import MarkerData
 from ..io.trc import true_runs
 from .hip_centre import HIP_METHODS, hip_landmark
-from .markers import LEG_OF_HEIGHT, TRUNK_OF_HEIGHT, MarkerMap, file_label
-from .rigid import carry, fill_rigid_gap
+from .markers import HEEL_FRACTION, LEG_OF_HEIGHT, TRUNK_OF_HEIGHT, MarkerMap, file_label
+from .rigid import carry, carry_sagittal, fill_rigid_gap
 
 
 def _mean_of(md: MarkerData, names, where) -> np.ndarray:
@@ -63,6 +63,13 @@ def static_landmarks(mmap: MarkerMap, static: MarkerData, height_m: float | None
                                 "add them to the map")
             up = st.get("fraction_of_height", TRUNK_OF_HEIGHT) * _height(out, height_m, static.source, height_sides)
             out[name] = 0.5 * (out["r_hip"] + out["l_hip"]) + np.array([0.0, up, 0.0])
+        elif method == "behind_ankle":
+            # no heel marker: Plug-in Gait's HEE sits behind the ankle at the TOE marker's height
+            a, toe = _mean_of(static, st["ankle"], name), _mean_of(static, st["toe"], name)
+            d = a - toe
+            d[1] = 0.0
+            out[name] = a + st.get("fraction", HEEL_FRACTION) * d
+            out[name][1] = toe[1]
         else:
             p = _mean_of(static, st["mid"], name) + np.asarray(st.get("offset_m", [0.0, 0.0, 0.0]), float)
             if "extend_from" in st:
@@ -91,6 +98,9 @@ def motion_landmarks(mmap: MarkerMap, static: MarkerData, motion: MarkerData,
             if len(cluster) == 1:
                 offset = static_lm[name] - np.nanmean(static.marker(cluster[0]), axis=0)
                 estimates.append(mot[:, 0, :] + offset)
+            elif len(cluster) == 2 and lm.static.get("method") == "behind_ankle":
+                st = np.stack([np.nanmean(static.marker(m), axis=0) for m in cluster])
+                estimates.append(carry_sagittal(st, mot, static_lm[name]))
             elif len(cluster) == 2:
                 estimates.append(mot.mean(axis=1))
             else:

@@ -27,7 +27,8 @@ LANDMARKS = (
 # the trunk and legs: a model without them is no model of the walk (head and arms may stay neutral)
 REQUIRED = ("r_hip", "l_hip", "neck", "r_knee", "l_knee", "r_ankle", "l_ankle", "r_heel", "l_heel",
             "r_toe", "l_toe")
-METHODS = ("mid", *HIP_METHODS, "above_hips")
+METHODS = ("mid", *HIP_METHODS, "above_hips", "behind_ankle")
+HEEL_FRACTION = 0.40     # heel marker behind the ankle marker, fraction of ankle → toe (PiG sets, median)
 TRUNK_OF_HEIGHT = 0.288  # hip joint → shoulder level, fraction of stature (Winter 2009, Fig. 4.1)
 LEG_OF_HEIGHT = 0.491    # thigh + shank (hip → knee → ankle), fraction of stature (Winter 2009)
 
@@ -53,7 +54,7 @@ class Landmark:
         """Markers the static trial must have: the definition's and the clusters'."""
         s = self.static
         out = [*s.get("mid", ()), *s.get("asis", ()), *s.get("psis", ()), *s.get("sacral", ()),
-               *s.get("extend_from", ())]
+               *s.get("extend_from", ()), *s.get("ankle", ()), *s.get("toe", ())]
         out += [m for c in self.clusters for m in c]
         return tuple(dict.fromkeys(out))
 
@@ -124,6 +125,13 @@ def _check_static(where: str, st) -> str:
         f = st.get("fraction_of_height", TRUNK_OF_HEIGHT)
         if not (_number(f) and 0.1 <= f <= 0.5):
             raise UserError(where + ".fraction_of_height", "must be a number in 0.1–0.5", f"e.g. {TRUNK_OF_HEIGHT}")
+    elif method == "behind_ankle":
+        allowed = ("ankle", "toe", "fraction")
+        if not all(_names(st.get(k)) and len(st[k]) == 1 for k in ("ankle", "toe")):
+            raise UserError(where, "'behind_ankle' needs ankle = [one marker] and toe = [one marker]", fmt)
+        f = st.get("fraction", HEEL_FRACTION)
+        if not (_number(f) and 0.1 <= f <= 1.0):
+            raise UserError(where + ".fraction", "must be a number in 0.1–1.0", f"e.g. {HEEL_FRACTION}")
     else:
         raise UserError(where + ".method", f"unknown method {method!r}", _suggest(method, METHODS))
     for key in st:
@@ -144,7 +152,10 @@ def _parse_landmark(where: str, lname: str, spec) -> Landmark:
     if not isinstance(clusters, list) or not clusters or not all(_names(c) for c in clusters):
         raise UserError(where + ".clusters", "must be a list of marker lists", "e.g. [[\"R.Heel\"]]")
     for c in clusters:
-        if len(c) == 2 and (method != "mid" or sorted(c) != sorted(st["mid"])):
+        if method == "behind_ankle" and list(c) != [*st["ankle"], *st["toe"]]:
+            raise UserError(where + ".clusters", "'behind_ankle' is carried by its ankle and toe markers",
+                            f"clusters = [[\"{st['ankle'][0]}\", \"{st['toe'][0]}\"]]")
+        if len(c) == 2 and method != "behind_ankle" and (method != "mid" or sorted(c) != sorted(st["mid"])):
             raise UserError(where + ".clusters", "a 2-marker cluster must be the static 'mid' markers",
                             "use 1 marker, the same 2 as 'mid', or >= 3")
     return Landmark(lname, dict(st), tuple(tuple(c) for c in clusters))

@@ -36,6 +36,19 @@ def carry(static_pts: np.ndarray, motion_pts: np.ndarray, static_target: np.ndar
     return out
 
 
+def carry_sagittal(static_pts: np.ndarray, motion_pts: np.ndarray, static_target: np.ndarray) -> np.ndarray:
+    """static_target (3,) carried with the line through two markers in the sagittal (x, y) plane:
+    static_pts (2, 3), motion_pts (n, 2, 3) m (x forward, y up). The offset from the first marker
+    turns by the line's angle in that plane (its lateral z part is kept): for a planar model the
+    pose of a segment that two markers span. Returns (n, 3), NaN where a marker is missing."""
+    d0 = static_pts[1] - static_pts[0]
+    d = motion_pts[:, 1] - motion_pts[:, 0]
+    a = np.arctan2(d[:, 1], d[:, 0]) - np.arctan2(d0[1], d0[0])
+    o = static_target - static_pts[0]
+    c, s = np.cos(a), np.sin(a)
+    return motion_pts[:, 0] + np.column_stack([c * o[0] - s * o[1], s * o[0] + c * o[1], np.full_like(a, o[2])])
+
+
 def _estimate_from(xyz, j, mates, ref, frames):
     """Marker j at ``frames``, carried from reference frame ``ref`` by the mates visible in both."""
     vis_ref = np.all(np.isfinite(xyz[ref, mates]), axis=1)
