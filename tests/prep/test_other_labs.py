@@ -285,6 +285,18 @@ def test_window_falls_back_to_the_longest_measured_stretch_with_a_warning():
         choose_window(t, down, one, np.ones(t.size, bool), {"r": (0.534,)}, 0.0, 0.9)
 
 
+def test_two_heel_strikes_a_millisecond_apart_are_no_step():
+    # both feet strike at the record's end, one on a plate (2.5589 s), the other just past the
+    # span and so capped at its end (2.56 s): 1 ms, which once made a 1 ms window and a mass
+    # weighed over it
+    t = np.arange(0, 2.6, 0.005)
+    hs = {"r": [0.7, 1.25, 1.8, 2.56], "l": [0.45, 1.0, 1.55, 2.5589]}
+    down = _gait(t, hs, stance=0.4)
+    loaded = {"r": np.zeros(t.size, bool), "l": (t >= 2.5589)}
+    w = choose_window(t, down, loaded, np.ones(t.size, bool), {"l": (2.5589,)}, 0.0, 2.56)
+    assert w.longest is None and w.end_s - w.start_s > 0.3   # the fallback, not a 1 ms "step"
+
+
 def test_foot_down_needs_low_and_slow():
     t = np.arange(0, 2, 0.01)
     x = np.where(t < 1, 0.0, 3.0 * (t - 1))  # stands, then swings fast

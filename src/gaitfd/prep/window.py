@@ -37,6 +37,7 @@ from gaitfd.io.trc import true_runs
 FEET = ("r", "l")
 SIDE = {"r": "right", "l": "left"}
 MIN_STRETCH_S = 0.3  # s: the shortest single-stance window the last fallback accepts
+MIN_STEP_S = 0.2     # s: the shortest heel strike → heel strike that counts as a step (a walk's: 0.4–0.7)
 PUSH_OFF_S = 0.05    # s: how long an unmeasured stance may go on pushing after its kinematic end
 STRIKE_S = 0.1       # s: a plate loading this soon after a kinematic contact starts saw its strike
 
@@ -141,7 +142,8 @@ def choose_window(time: np.ndarray, down: dict[str, np.ndarray], loaded: dict[st
     for i, (a, fa) in enumerate(strikes):
         for b, fb in strikes[i + 1:]:
             feet_seen = {fa} | {f for h, f in strikes if a < h <= b}
-            if len(feet_seen) == 2 and measured(a, b) and (best is None or b - a > best[1] - best[0]):
+            if (len(feet_seen) == 2 and b - a >= MIN_STEP_S and measured(a, b)
+                    and (best is None or b - a > best[1] - best[0])):
                 best = (a, b)
     if cycles:
         h0, h1, f = min(cycles)
