@@ -250,6 +250,11 @@ def check_inputs(trial: Trial) -> CheckedInputs:
         raw_forces, contacts = assign_plates(raw_forces, markers.time, points)
         inputs["plates"] = [c.as_dict() for c in contacts]
         for c in contacts:
+            if c.foot == "none":
+                notes.append(f"force platform {c.plate} is loaded at {c.start_s:.3f}–{c.end_s:.3f} s with no foot over "
+                             f"it (its centre of pressure {c.distance_m * 100:.0f} cm from the nearer foot): "
+                             "not a foot's, left out (an unzeroed plate, something else on it?)")
+                continue
             info.append(f"plate {c.plate}: {c.start_s:.3f}–{c.end_s:.3f} s → {SIDE[c.foot]} foot "
                          f"(CoP {c.distance_m * 100:.0f} cm from it, {c.other_distance_m * 100:.0f} cm from the other)"
                          + (f"; both feet on it from {c.shared_from_s:.3f} s" if c.shared_from_s is not None else ""))

@@ -157,6 +157,22 @@ def test_plate_contacts_go_to_the_nearest_foot_on_any_number_of_plates():
     np.testing.assert_allclose(out.feet["l"].point[loaded, 0], 1.02)  # no garbage CoP where loaded
 
 
+def test_a_plate_loaded_with_no_foot_over_it_is_left_out():
+    ta = np.arange(0, 1.0, 0.001)
+    tm = np.arange(0, 1.0, 0.01)
+    r = np.c_[np.full(tm.size, 0.3), np.full(tm.size, 0.05), np.full(tm.size, 0.1)]
+    l = np.c_[np.full(tm.size, -0.4), np.full(tm.size, 0.05), np.full(tm.size, -0.1)]
+    # the right foot on plate 0; plate 1, 0.7–1.3 m ahead, drifts up to 150 N with no one on it
+    plates = (_plate(ta, (0.05, 0.95), 800, 0.32, 0.1), _plate(ta, (0.3, 0.8), 150, 1.0, 0.0))
+    corners = (_corners(0, 0.6, -0.25, 0.25), _corners(0.7, 1.3, -0.25, 0.25))
+    fd = ForceData(time=ta, plates=plates, plate_corners=corners)
+    out, contacts = assign_plates(fd, tm, {"r": {"heel": r, "toe": r}, "l": {"heel": l, "toe": l}})
+    assert [(c.plate, c.foot) for c in contacts] == [(0, "r"), (1, "none")]
+    assert contacts[1].distance_m == pytest.approx(0.7, abs=0.01)
+    np.testing.assert_allclose(out.feet["r"].force[:, 1], plates[0].force[:, 1], atol=1e-9)
+    assert not out.feet["l"].force.any()
+
+
 def test_a_plate_under_both_feet_makes_the_forces_unknown_from_then():
     ta = np.arange(0, 1.0, 0.001)
     tm = np.arange(0, 1.0, 0.01)

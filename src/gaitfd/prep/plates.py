@@ -6,7 +6,10 @@ horizontally, to the plate's centre of pressure over the contact's first ``EARLY
 that landed on it: a child's short steps can bring the other foot onto the same plate before
 the first one leaves); the CoP is read only while the plate is loaded (on an unloaded plate it
 is meaningless). A foot may land on several plates and a
-plate may carry either foot in turn. When, during a contact, the *other* foot also stands on the
+plate may carry either foot in turn. A contact during which no foot point (ankle, heel, toe) comes
+within ``OVER_M`` of the plate's outline is no foot's (an unzeroed or drifting plate, something
+else standing on it): it is left out (``foot`` "none"), with a note, rather than given to the
+nearest foot half a metre away. When, during a contact, the *other* foot also stands on the
 plate (its heel or toe inside the plate's outline and down on the ground), the plate's force can
 no longer be split: from then to the contact's end both feet's forces are unknown (NaN), which
 ends the usable window there.
@@ -25,11 +28,13 @@ from gaitfd.prep.events import contact_intervals
 
 FEET = ("r", "l")
 EARLY_S = 0.1   # s: the start of a contact, whose centre of pressure says which foot landed
+OVER_M = 0.05   # m: a foot point this near the plate's outline may stand on it
 
 
 @dataclass(frozen=True)
 class PlateContact:
-    """One plate contact: plate (0-based), start_s / end_s, the foot it went to, the mean CoP
+    """One plate contact: plate (0-based), start_s / end_s, the foot it went to ("none": no foot
+    over the plate, left out; the distances then to the nearer and the farther foot), the mean CoP
     distance to that foot's mid-foot point and to the other foot over the contact's first
     ``EARLY_S`` (m), and shared_from_s: when the
     other foot stepped onto the plate too (None if never)."""
@@ -104,9 +109,19 @@ def assign_plates(forces: ForceData, time_m: np.ndarray, foot_points: dict[str, 
             for f in FEET:
                 d = np.hypot(*(cop[early] - mid[f][early])[:, [0, 2]].T)
                 dist[f] = float(np.nanmean(d)) if np.isfinite(d).any() else np.inf
+            corners = forces.plate_corners[k] if k < len(forces.plate_corners) else None
+            if corners is not None and np.ptp(corners[:, [0, 2]], axis=0).min() > 0.1 and not any(
+                    _inside(pt[frames], corners, margin=OVER_M).any() for pts in foot_points.values()
+                    for pt in pts.values()):
+                found.append((k, iv, "none", dist, frames))
+                continue
             found.append((k, iv, min(FEET, key=lambda f: dist[f]), dist, frames))
     contacts: list[PlateContact] = []
     for k, iv, foot, dist, frames in found:
+        if foot == "none":
+            near = min(FEET, key=lambda f: dist[f])
+            contacts.append(PlateContact(k, iv.start, iv.end, "none", dist[near], max(dist.values())))
+            continue
         other = "l" if foot == "r" else "r"
         elsewhere = np.zeros(time_m.size, bool)  # the other foot carried by another plate
         for k2, iv2, foot2, _, _ in found:
