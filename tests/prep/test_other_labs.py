@@ -473,6 +473,7 @@ def test_without_whole_steps_the_dynamics_settle_the_models_mass():
     # a mass stated in pounds: the dynamics' is the model's, with a warning
     out = dynamics_check({**one_stance, "stated_kg": 165.0, "model_kg": 165.0}, 74.9, 2.6, spec, (0.18, 0.58), notes)
     assert out["model_kg"] == 74.9 and "mass_kg = 165 kg but" in notes[0] and "-55 %" in notes[0]
+    assert "replaces mass_kg" in out["note"]   # not the plates' "mass_kg kept"
     # none stated: the dynamics' mass; implausible, an error naming mass_kg
     out = dynamics_check({**one_stance, "stated_kg": None, "model_kg": None}, 74.9, 2.6, spec, (0.18, 0.58), [])
     assert out["model_kg"] == 74.9

@@ -96,5 +96,6 @@ def dynamics_check(report: dict, kg: float, residual_percent_bw: float, spec, wi
     if plausible and abs(kg / stated - 1.0) > tolerance:
         notes.append(f"{spec.path.name}: mass_kg = {stated:g} kg but {how} ({100 * (kg / stated - 1):+.0f} %): "
                      "the model takes that mass (check the stated mass)")
-        return {**out, "model_kg": round(kg, 2)}
+        return {**out, "model_kg": round(kg, 2),
+                "note": "no whole step is fully measured: the dynamics' weighing replaces mass_kg"}
     return out
