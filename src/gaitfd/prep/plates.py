@@ -93,6 +93,7 @@ def assign_plates(forces: ForceData, time_m: np.ndarray, foot_points: dict[str, 
     masks = {f: [np.zeros(time.size, bool) for _ in forces.plates] for f in FEET}
     unknown = np.zeros(time.size, bool)
     found = []  # (plate, interval, foot, distances, frames)
+    strays = []  # contacts with no foot over the plate
     for k, plate in enumerate(forces.plates):
         fy = plate.force[:, 1]
         for iv in contact_intervals(time, np.nan_to_num(fy, nan=0.0), on_N, off_N):
@@ -113,15 +114,11 @@ def assign_plates(forces: ForceData, time_m: np.ndarray, foot_points: dict[str, 
             if corners is not None and np.ptp(corners[:, [0, 2]], axis=0).min() > 0.1 and not any(
                     _inside(pt[frames], corners, margin=OVER_M).any() for pts in foot_points.values()
                     for pt in pts.values()):
-                found.append((k, iv, "none", dist, frames))
+                strays.append(PlateContact(k, iv.start, iv.end, "none", min(dist.values()), max(dist.values())))
                 continue
             found.append((k, iv, min(FEET, key=lambda f: dist[f]), dist, frames))
-    contacts: list[PlateContact] = []
+    contacts: list[PlateContact] = strays
     for k, iv, foot, dist, frames in found:
-        if foot == "none":
-            near = min(FEET, key=lambda f: dist[f])
-            contacts.append(PlateContact(k, iv.start, iv.end, "none", dist[near], max(dist.values())))
-            continue
         other = "l" if foot == "r" else "r"
         elsewhere = np.zeros(time_m.size, bool)  # the other foot carried by another plate
         for k2, iv2, foot2, _, _ in found:
