@@ -36,7 +36,9 @@ def test_run_writes_every_stage_with_the_budget_it_was_given(run):
     assert (s["feet"]["generations"], s["feet"]["popsize"], s["feet"]["seed"]) == (5, 100, 3)
     for stage in ("weights", "feet_loop", "weights_loop", "weights_case3"):
         assert s[stage]["generations"] == 2, stage
-    assert s["feet_loop"]["evaluations"] == 2 * s["feet_loop"]["popsize"]
+    polish = s["feet_loop"]["polish"]                # the contact law's polish: 60 × the budget
+    assert 1 <= polish["evaluations"] <= 3 and polish["to"] <= polish["from"]
+    assert s["feet_loop"]["evaluations"] == 2 * s["feet_loop"]["popsize"] + polish["evaluations"]
     assert s["settings"]["budget"] == BUDGET
     assert s["settings"]["case3_weights"].startswith("tuned")
     assert all(s["cases"][c]["completed"] for c in "123")

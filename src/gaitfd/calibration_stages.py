@@ -151,7 +151,7 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
     feet_loop) from ``feet``; writes feet.toml (over the GA's), feet_boundaries.png and
     convergence_feet_loop.png; summary.json ``feet_loop``."""
     from .analysis.figures import history_rows, plot_convergence
-    from .calibrate.feet_loop import GENERATIONS, POPSIZE, calibrate_feet_loop
+    from .calibrate.feet_loop import GENERATIONS, POLISH_EVALS, POPSIZE, calibrate_feet_loop
     from .contact.feet_toml import write_feet_toml
 
     _progress_logging(rep)
@@ -163,7 +163,7 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
     cal = calibrate_feet_loop(obj, gens, POPSIZE, seed=args.seed, workers=args.workers,
                               scheduler=args.scheduler,
                               checkpoint=out / FEET_LOOP_CHECKPOINT, resume=args.resume,
-                              progress=rep.tty and not rep.quiet)
+                              progress=rep.tty and not rep.quiet, polish_evals=budgeted(args, POLISH_EVALS))
     p = cal.feet.params
     write_feet_toml(out / "feet.toml", cal.feet, [
         f"calibrated by gaitfd (GA along the captured motion, then CMA-ES in the loop: seed {cal.seed}, "

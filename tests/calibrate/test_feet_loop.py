@@ -121,3 +121,27 @@ def test_a_replayed_contact_the_plates_do_not_have_costs(problem, subject_invers
     m = obj.metrics_all(x0)
     assert obj.total(m, (e1, b1, i1)) - clean.total(m, (e0, b0, i0)) == pytest.approx(
         2 * REPLAY_EVENT_COST + carried / REPLAY_IMPULSE_BWS)
+
+
+def test_the_polish_moves_only_the_contact_law_and_only_downhill(problem):
+    from dataclasses import replace
+
+    from gaitfd.calibrate.feet_loop import polish_contact_law
+    from gaitfd.contact.feet_toml import read_feet_toml
+    from gaitfd.io.trial import default_trial_path
+
+    model, ref, meas = problem
+    shipped = read_feet_toml(default_trial_path().parent / "feet.toml")
+    start = Feet(shipped.r, shipped.l, replace(shipped.params, a_h=shipped.params.a_h / 2.5))   # under-damped
+    obj = LoopFeetObjective(model, start, [ref], [meas])
+    x0, lo, hi = bounds(start)
+    f0 = obj(x0)
+    x, f, report = polish_contact_law(obj, x0, f0, lo, hi, max_evals=30)
+    assert f < f0 - 0.1 and f == pytest.approx(obj(x)) and report["to"] == f and report["from"] == f0
+    assert report["evaluations"] == 30                          # stopped at its budget
+    np.testing.assert_array_equal(x[:20], x0[:20])             # the soles as they were
+    assert np.all(lo <= x) and np.all(x <= hi)
+    again = polish_contact_law(obj, x0, f0, lo, hi, max_evals=30)[0]
+    np.testing.assert_array_equal(x, again)                   # deterministic
+    best, same, _ = polish_contact_law(obj, x, f - 100.0, lo, hi, max_evals=10)
+    assert best is x and same == f - 100.0                    # nothing beats a better cost: x kept

@@ -30,7 +30,10 @@ count is a plateau CMA-ES cannot descend; the impulse is a slope). Design variab
 (CMA-ES, pycma): the 20
 ordinate offsets from the start soles (mm, within [−LOWER_MM, +UPPER_MM]), log k_h/k_h0 and
 log a_h/a_h0 (within ±ln 3), μ (within MU_RANGE), and with toes their angles (within
-±TOE_ANGLE_RANGE × TOE_ANGLE_SCALE rad of the start's). Deterministic: same seed, same feet.
+±TOE_ANGLE_RANGE × TOE_ANGLE_SCALE rad of the start's). CMA-ES over these 23–25 dimensions leaves
+the contact law unconverged where the soles are not (README: kineticstoolkit's damping), so its
+best is then polished in log k_h, log a_h and μ alone (Powell's method, scipy, within the same
+bounds, at most POLISH_EVALS evaluations). Deterministic: same seed, same feet.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import minimize as scipy_minimize
 
 from ..analysis.contact_timing import TOLERANCE_S, contact_timing, replay_normal_forces
 from ..analysis.metrics import point_rmse, stance_slip
@@ -67,6 +71,7 @@ REPLAY_IMPULSE_BWS = 0.005   # ... and each 5 ms of body weight carried while th
 N_X = 2 * N_KNOTS + 3        # + 2 toe angles when the start feet have toes
 TOE_ANGLE_SCALE = 0.1        # rad of toe angle per unit of x
 TOE_ANGLE_RANGE = 2.5        # ± this many units (± 0.25 rad) from the start's
+POLISH_EVALS = 60            # evaluations of the contact law's polish after CMA-ES
 
 
 def has_toes(start: Feet) -> bool:
@@ -206,6 +211,7 @@ class LoopFeetCalibration:
     optimize: OptimizeResult
     start_replay: tuple = (0.0, 0, 0.0)   # LoopFeetObjective.replay_check of the start feet ...
     replay: tuple = (0.0, 0, 0.0)         # ... and of the calibrated ones
+    polish: dict | None = None            # polish_contact_law's report (None: not polished)
 
     def summary(self) -> dict:
         p = self.feet.params
@@ -224,14 +230,49 @@ class LoopFeetCalibration:
                 "toe_angle_rad": {"r": self.feet.r.toe_angle_rad, "l": self.feet.l.toe_angle_rad},
                 "seed": self.seed, "popsize": self.popsize, "generations": self.generations,
                 "evaluations": self.evaluations, "wall_s": self.wall_s, "backend": self.backend,
-                "resumed_from": self.resumed_from}
+                "resumed_from": self.resumed_from, "polish": self.polish}
+
+
+class _Spent(Exception):
+    """The polish's evaluations are spent."""
+
+
+def polish_contact_law(objective: LoopFeetObjective, x, f: float, lower, upper,
+                       max_evals: int = POLISH_EVALS) -> tuple[np.ndarray, float, dict]:
+    """(x, cost, report): ``x`` (cost ``f``) with its contact law's log k_h, log a_h and μ refined by
+    Powell's method (bounded, deterministic; stopped after ``max_evals`` evaluations), the soles and
+    toes fixed; ``x`` itself where nothing beat it. report: the costs before and after and the
+    evaluations."""
+    idx = np.arange(2 * N_KNOTS, 2 * N_KNOTS + 3)
+    x = np.asarray(x, float)
+    best = {"f": f, "x": x, "n": 0}
+
+    def cost(p):
+        if best["n"] >= max_evals:
+            raise _Spent
+        best["n"] += 1
+        y = x.copy()
+        y[idx] = p
+        c = objective(y)
+        if c < best["f"]:
+            best.update(f=c, x=y)
+        return c
+
+    try:
+        scipy_minimize(cost, x[idx], method="Powell", bounds=list(zip(lower[idx], upper[idx])),
+                       options={"xtol": 0.02, "ftol": 1e-3})
+    except _Spent:
+        pass
+    return best["x"], best["f"], {"method": "Powell (scipy): log k_h, log a_h and μ; soles fixed",
+                                  "from": f, "to": best["f"], "evaluations": best["n"]}
 
 
 def calibrate_feet_loop(objective: LoopFeetObjective, generations: int = GENERATIONS, popsize: int = POPSIZE,
                         seed: int = 0, workers: int | None = None, scheduler: str | None = None,
                         checkpoint: str | Path | None = None, resume: bool = False,
-                        progress: bool | None = None) -> LoopFeetCalibration:
-    """CMA-ES from the start feet; the start is kept if nothing beat it."""
+                        progress: bool | None = None, polish_evals: int = POLISH_EVALS) -> LoopFeetCalibration:
+    """CMA-ES from the start feet (the start kept if nothing beat it), then the contact law
+    polished (:func:`polish_contact_law`, ``polish_evals`` evaluations; 0: not polished)."""
     t0 = time.perf_counter()
     x0, lower, upper = bounds(objective.start)
     config = CMAConfig(x0=x0, sigma0=SIGMA0, lower=lower, upper=upper, popsize=popsize,
@@ -245,8 +286,12 @@ def calibrate_feet_loop(objective: LoopFeetObjective, generations: int = GENERAT
     r0 = objective.replay_check(x0)
     start = objective.total(m0, r0)   # = objective(x0), simulated once
     x = res.x if res.f <= start else x0
-    r = r0 if x is x0 else objective.replay_check(x)
-    return LoopFeetCalibration(feet_from_x(objective.start, x), min(res.f, start), start, m0,
-                               m0 if x is x0 else per(x),
-                               seed, popsize, res.generations, res.evaluations, time.perf_counter() - t0,
-                               backend, res.resumed_from, res, r0, r)
+    f, polish = min(res.f, start), None
+    if polish_evals > 0:
+        x, f, polish = polish_contact_law(objective, x, f, lower, upper, polish_evals)
+    kept = x is x0
+    r = r0 if kept else objective.replay_check(x)
+    return LoopFeetCalibration(feet_from_x(objective.start, x), f, start, m0, m0 if kept else per(x),
+                               seed, popsize, res.generations,
+                               res.evaluations + (polish["evaluations"] if polish else 0),
+                               time.perf_counter() - t0, backend, res.resumed_from, res, r0, r, polish)
