@@ -167,7 +167,8 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
     p = cal.feet.params
     write_feet_toml(out / "feet.toml", cal.feet, [
         f"calibrated by gaitfd (GA along the captured motion, then CMA-ES in the loop: seed {cal.seed}, "
-        f"popsize {cal.popsize}, generations {cal.generations}, evaluations {cal.evaluations})",
+        f"popsize {cal.popsize}, generations {cal.generations}, evaluations {cal.evaluations}"
+        + (f", of which {cal.polish['evaluations']} polishing k_h, a_h and mu" if cal.polish else "") + ")",
         f"in-loop objective ({cal.summary()['objective_terms']}): {cal.start_cost:.4f} -> {cal.cost:.4f}"])
     results.feet_figure(out / "feet_boundaries.png", subject.model, cal.feet)
     h = cal.optimize.history
@@ -178,7 +179,9 @@ def loop_feet_stage(args, rep, out: Path, subject, inv, feet, weights, summary: 
     rep.info(f"  feet in the loop: case 2 on {wins[0][0]:.3f}–{wins[0][1]:.3f} s: RMSE {100 * a['rmse_m']:.2f} → "
              f"{100 * b['rmse_m']:.2f} cm, vertical GRF {a['vertical_pct_bw']:.1f} → {b['vertical_pct_bw']:.1f} % BW, "
              f"horizontal {a['horizontal_pct_bw']:.1f} → {b['horizontal_pct_bw']:.1f} % BW; k_h {p.k_h:.3g}, "
-             f"a_h {p.a_h:.3g}, mu {p.mu_f:.2f}; {cal.evaluations} simulations in {cal.wall_s:.1f} s")
+             f"a_h {p.a_h:.3g}, mu {p.mu_f:.2f}"
+             + (f" (the law polished: cost {cal.polish['from']:.2f} → {cal.polish['to']:.2f})" if cal.polish else "")
+             + f"; {cal.evaluations} simulations in {cal.wall_s:.1f} s")
     return cal.feet
 
 

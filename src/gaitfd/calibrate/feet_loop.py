@@ -30,10 +30,10 @@ count is a plateau CMA-ES cannot descend; the impulse is a slope). Design variab
 (CMA-ES, pycma): the 20
 ordinate offsets from the start soles (mm, within [−LOWER_MM, +UPPER_MM]), log k_h/k_h0 and
 log a_h/a_h0 (within ±ln 3), μ (within MU_RANGE), and with toes their angles (within
-±TOE_ANGLE_RANGE × TOE_ANGLE_SCALE rad of the start's). CMA-ES over these 23–25 dimensions leaves
-the contact law unconverged where the soles are not (README: kineticstoolkit's damping), so its
-best is then polished in log k_h, log a_h and μ alone (Powell's method, scipy, within the same
-bounds, at most POLISH_EVALS evaluations). Deterministic: same seed, same feet.
+±TOE_ANGLE_RANGE × TOE_ANGLE_SCALE rad of the start's). CMA-ES over these 23–25 dimensions
+stops short of the contact law's optimum (README: kineticstoolkit's damping), so its best is then
+polished in log k_h, log a_h and μ alone (Powell's method, scipy, within the same bounds, at most
+POLISH_EVALS evaluations). Deterministic: same seed, same feet.
 """
 
 from __future__ import annotations
