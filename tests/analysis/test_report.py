@@ -210,3 +210,14 @@ def test_a_reduced_calibration_budget_is_warned_about(tmp_path):
     s["settings"]["budget"] = 1.0
     (tmp_path / "r.html").unlink()
     assert "default budget" not in _visible(_html(write_report(tmp_path / "r.html", "t", s, [])))
+
+
+def test_the_feet_calibrated_in_the_loop_show_their_costs_and_law(tmp_path):
+    s = json.loads(json.dumps(SUMMARY))
+    s["feet_loop"] = {"start_objective": 33.35, "objective": 8.16, "evaluations": 600, "wall_s": 52.7,
+                      "contact_params": {"k_h": 3.0e5, "a_h": 5.94e6, "mu_f": 0.2306},
+                      "polish": {"from": 9.44, "to": 8.16, "evaluations": 60}}
+    text = _visible(_html(write_report(tmp_path / "r.html", "t", s, [])))
+    text = text[text.index("calibrated in the loop (the in-loop cost"):]
+    for shown in ("33.4", "CMA-ES 9.44", "Contact law polished (60 simulations) 8.16", "0.231", "52.7 s"):
+        assert shown in " ".join(text.split()), shown

@@ -157,6 +157,24 @@ def inverse_sections(figs: dict, summary: Mapping, pair) -> str:
     return "".join(parts)
 
 
+def _feet_loop_table(fl) -> str:
+    """The in-loop feet calibration's costs (start, CMA-ES, after the law's polish) and its law."""
+    if not (isinstance(fl, Mapping) and fl):
+        return ""
+    polish = fl.get("polish") if isinstance(fl.get("polish"), Mapping) else {}
+    law = fl.get("contact_params") or {}
+    rows = [["Start (the GA's soles)", number(fl.get("start_objective"))]]
+    if polish:
+        rows += [["CMA-ES", number(polish.get("from"))],
+                 [f"Contact law polished ({polish.get('evaluations')} simulations)", number(polish.get("to"))]]
+    else:
+        rows += [["Calibrated", number(fl.get("objective"))]]
+    rows += [["k_h", qty(law.get("k_h"), "N/m^(3h)")], ["a_h", qty(law.get("a_h"), "N·s/m⁴")],
+             ["μ", number(law.get("mu_f"))], ["Simulations", fl.get("evaluations")],
+             ["Wall time", qty(fl.get("wall_s"), "s")]]
+    return table(["calibrated in the loop (the in-loop cost, simulated case 2)", ""], rows)
+
+
 def calibration_sections(figs: dict, summary: Mapping, pair) -> str:
     parts = []
     feet = summary.get("feet")
@@ -170,6 +188,7 @@ def calibration_sections(figs: dict, summary: Mapping, pair) -> str:
                                      ("Seed", feet.get("seed"))) if v not in (None, "—")]
         if extra:
             numbers += table(["feet calibration", ""], extra)
+        numbers += _feet_loop_table(summary.get("feet_loop"))
         parts.append("<h2>Feet</h2>" + pair(figs, "feet", numbers))
     w = summary.get("weights")
     if isinstance(w, Mapping) and w:
