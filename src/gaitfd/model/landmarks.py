@@ -98,14 +98,11 @@ def motion_landmarks(mmap: MarkerMap, static: MarkerData, motion: MarkerData,
             if len(cluster) == 1:
                 offset = static_lm[name] - np.nanmean(static.marker(cluster[0]), axis=0)
                 estimates.append(mot[:, 0, :] + offset)
-            elif len(cluster) == 2 and lm.static.get("method") == "behind_ankle":
-                st = np.stack([np.nanmean(static.marker(m), axis=0) for m in cluster])
-                estimates.append(carry_sagittal(st, mot, static_lm[name]))
-            elif len(cluster) == 2:
+            elif len(cluster) == 2 and lm.static.get("method") != "behind_ankle":
                 estimates.append(mot.mean(axis=1))
-            else:
+            else:   # a rigid cluster, or behind_ankle's ankle → toe line turning in the sagittal plane
                 st = np.stack([np.nanmean(static.marker(m), axis=0) for m in cluster])
-                estimates.append(carry(st, mot, static_lm[name]))
+                estimates.append((carry_sagittal if len(cluster) == 2 else carry)(st, mot, static_lm[name]))
         out[name] = np.nanmean(np.stack(estimates), axis=0) if len(estimates) > 1 else estimates[0]
     return out
 
