@@ -153,10 +153,17 @@ def replay_inputs(subject, t_force, measured: dict, window=None, h: float = 1e-3
     return t, z, zd, meas, tuple(window)
 
 
-def replay_timing(subject, feet, t_force, measured: dict, window=None, h: float = 1e-3, **kw) -> dict:
+def replayed_contact(model, feet, replay: tuple) -> tuple[np.ndarray, dict]:
+    """(the soles' normal forces (n, 2) N, their :func:`contact_timing`) along a replay (the output
+    of :func:`replay_inputs`): a sole already on the ground at the replay's start is a heel strike
+    there, so a sole landing before the margin reports its error (the report and the feet
+    calibration's replay check both count it so)."""
+    t, z, zd, meas, window = replay
+    fn = replay_normal_forces(model, feet, z, zd)
+    return fn, contact_timing(t, fn, meas, model.total_mass * model.gravity, window, on_at_start=True)
+
+
+def replay_timing(subject, feet, t_force, measured: dict, window=None, h: float = 1e-3) -> dict:
     """:func:`contact_timing` of the contact model along the captured motion (kinematic replay)
-    against the plates (see :func:`replay_inputs`)."""
-    t, z, zd, meas, window = replay_inputs(subject, t_force, measured, window, h)
-    fn = replay_normal_forces(subject.model, feet, z, zd)
-    kw.setdefault("on_at_start", True)   # as the feet calibration's replay check charges it
-    return contact_timing(t, fn, meas, subject.model.total_mass * subject.model.gravity, window, **kw)
+    against the plates (see :func:`replay_inputs`, :func:`replayed_contact`)."""
+    return replayed_contact(subject.model, feet, replay_inputs(subject, t_force, measured, window, h))[1]

@@ -45,7 +45,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize as scipy_minimize
 
-from ..analysis.contact_timing import TOLERANCE_S, contact_timing, replay_normal_forces
+from ..analysis.contact_timing import TOLERANCE_S, contact_timing, replayed_contact
 from ..analysis.metrics import point_rmse, stance_slip
 from ..contact.foot import N_KNOTS, TOE_KEYS, Feet
 from ..simulate import Reference, simulate_case
@@ -166,8 +166,7 @@ class LoopFeetObjective:
         if self.replay is None:
             return 0.0, 0, 0.0
         t, z, zd, meas, window = self.replay
-        fn = replay_normal_forces(self.model, feet_from_x(self.start, x), z, zd)
-        ct = contact_timing(t, fn, meas, self.bw, window, on_at_start=True)
+        fn, ct = replayed_contact(self.model, feet_from_x(self.start, x), self.replay)
         excess = sum(max(0.0, abs(e) - REPLAY_FREE_S) for f in ("r", "l")
                      for e in ct[f]["heel_strike_error_s"] + ct[f]["toe_off_error_s"] if e is not None)
         bad = int(sum(ct[f]["missed_events"] + ct[f]["extra_events"] for f in ("r", "l")))
