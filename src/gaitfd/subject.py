@@ -31,6 +31,7 @@ from .prep.plates import assign_plates
 from .prep.prepare import PreparedForces, prepare_forces
 from .prep.sagittal import check_level_ground, ground_level
 from .prep.signal import SplineTrajectory, lowpass
+from .prep.stance_hold import hold_stance_feet
 from .prep.static_pose import facing_forward, static_from_motion
 from .prep.treadmill import to_overground, travel_speed
 from .prep.window import SIDE, choose_window, foot_down
@@ -53,7 +54,8 @@ class Subject:
 
     model: the scaled 12-segment model with calibrated markers; forces: prepared per-foot ground
     reactions; window (start_s, end_s); time (n,) s marker frames; z_ik (n, 14) raw IK; z (n, 14)
-    low-pass filtered; motion: spline of the filtered z (value/d1/d2 at any time);
+    low-pass filtered (then the stance feet held, ``prep.stance_hold``, when the trial asks for it);
+    motion: spline of z (value/d1/d2 at any time);
     marker_rmse_m: per IK target (landmarks and markers) RMS residual, m; notes: warnings shown;
     inputs: how the input was read (heading, static pose, plates, window and why, mass check);
     sole_ends: {side: ``SoleEnds``} the toes and heel rounding the walk asks of the default soles
@@ -357,9 +359,13 @@ def prepare_subject(trial: Trial, checked: CheckedInputs | None = None) -> Subje
     if mass_report["model_kg"] != built_kg:   # the dynamics weighed the subject: scale the segments
         k = mass_report["model_kg"] / built_kg
         model = model.replace(mass=model.mass * k, inertia=model.inertia * k)
+    held = None
+    if spec.hold_stance_feet:
+        z_f, held = hold_stance_feet(model, t, z_f, motion.d1(t), forces)
+        motion = SplineTrajectory(t, z_f)
     fy = {f: np.nan_to_num(np.interp(t, forces.time, forces.feet[f][:, 1], left=0.0, right=0.0)) for f in forces.feet}
     model, ends, sole_report = soles_from_walk(model, t, z_f, fy, c.facing)
-    inputs = {**c.inputs, **sole_report, "mass_check": mass_report}
+    inputs = {**c.inputs, **sole_report, "mass_check": mass_report, "stance_hold": held}
     for f, r in sole_report["soles_from_stance"].items():
         if r["moved"] and max(abs(r["heel_shift_m"]), abs(r["toe_shift_m"])) > SOLE_SHIFT_WARN_M:
             msg = (f"{spec.path}: the {f} foot's sole sits {1000 * r['heel_shift_m']:+.0f} mm (heel) / "

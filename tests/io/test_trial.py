@@ -36,7 +36,7 @@ def test_default_trial_is_inside_the_package():
 def test_shipped_trial_loads():
     spec = load_trial_spec(default_trial_path())
     assert spec.name == "subject01_walk" and spec.mass_kg == 72.6 and spec.sex == "male"
-    assert spec.height_m is None and spec.lowpass_hz == 6.0
+    assert spec.height_m is None and spec.lowpass_hz == 6.0 and spec.hold_stance_feet is False
     assert spec.treadmill_speed_mps is None and spec.window_start_s is None and spec.window_end_s is None
     assert spec.marker_map == "opensim-gait" and spec.marker_map_path.name == "opensim-gait.toml"
     assert spec.markers_file.is_absolute() and spec.markers_file.parent == spec.folder
@@ -140,6 +140,12 @@ def test_lowpass(trial_copy):
     assert e.where.endswith(": filter.lowpass_hz") and e.what == "must be > 0 Hz, got 0"
     e = error_of(edit(trial_copy, r"^lowpass_hz = 0", "lowpass_hz = 40"))
     assert "not below the markers' Nyquist frequency 30 Hz" in e.what
+
+
+def test_hold_stance_feet_is_a_boolean(trial_copy):
+    e = error_of(edit(trial_copy, r"^lowpass_hz = 6.0", 'lowpass_hz = 6.0\nhold_stance_feet = "no"'))
+    assert e.where.endswith(": filter.hold_stance_feet") and e.what == "must be true or false, got a string ('no')"
+    assert load_trial_spec(edit(trial_copy, r'^hold_stance_feet = "no"', "hold_stance_feet = true")).hold_stance_feet is True
 
 
 def test_missing_file_names_the_key(trial_copy):

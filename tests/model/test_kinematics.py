@@ -3,7 +3,8 @@ import pytest
 
 from gaitfd.model.human import generic_human, standing_state
 from gaitfd.model.kinematics import (
-    frames, model_points, point_jacobian, point_jdot_zd, point_velocity, points_world,
+    com_height, com_trajectory, frames, model_points, point_jacobian, point_jdot_zd, point_velocity,
+    points_world,
 )
 
 MODEL = generic_human()
@@ -63,3 +64,16 @@ def test_hip_flexion_moves_knee_forward():
     L = 0.245 * 1.75
     np.testing.assert_allclose(pts["r_knee"] - pts["hip"], [L * np.sin(np.pi / 6), -L * np.cos(np.pi / 6)])
     np.testing.assert_allclose(pts["l_knee"] - pts["hip"], [0.0, -L])
+
+
+def test_centre_of_mass_is_the_mass_weighted_mean_of_the_segments_centres():
+    m = MODEL
+    rng = np.random.default_rng(3)
+    Z = standing_state(m)[None, :] + 0.3 * rng.standard_normal((4, m.ndof))
+    seg = np.arange(m.nseg)
+    want = np.array([m.mass @ points_world(m, z, seg, m.com) for z in Z]) / m.total_mass
+    assert np.allclose(com_trajectory(m, Z), want, atol=1e-12)
+    assert np.allclose(com_height(m, Z), want[:, 1], atol=1e-12)
+    # standing upright the centre of mass is over the feet, about 55 % of the height up
+    h = model_points(m, standing_state(m))[:, 1].max()
+    assert 0.5 * h < com_height(m, standing_state(m)[None, :])[0] < 0.62 * h

@@ -67,6 +67,14 @@ class Checker:
             raise self.err(dotted, f"must be a finite number, got {value}")
         return float(value)
 
+    def boolean(self, table: dict, key: str, dotted: str, default: bool) -> bool:
+        if key not in table:
+            return default
+        value = table[key]
+        if not isinstance(value, bool):
+            raise self.err(dotted, f"must be true or false, got {kind(value)}")
+        return value
+
     def string(self, table: dict, key: str, dotted: str, default=None, *, required=False):
         if key not in table:
             if required:

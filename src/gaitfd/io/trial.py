@@ -30,6 +30,7 @@ Schema (every key optional unless marked *required*; paths are relative to the t
     end_s = "auto"
     [filter]
     lowpass_hz = 6.0                 # marker low-pass cut-off, Hz
+    hold_stance_feet = false         # true: adjust the motion so that loaded feet do not slide (prep.stance_hold)
     [reference]
     ik = "ik.mot"                    # OpenSim results for comparison plots
     id = "id.sto"
@@ -72,7 +73,7 @@ SCHEMA: dict = {
                "plates": {"r": None, "l": None}},
     "treadmill": {"speed_mps": None},
     "window": {"start_s": None, "end_s": None},
-    "filter": {"lowpass_hz": None},
+    "filter": {"lowpass_hz": None, "hold_stance_feet": None},
     "reference": {"ik": None, "id": None},
     "calibration": {"feet": None, "weights": None},
 }
@@ -90,7 +91,7 @@ class TrialSpec:
     external_loads / force_columns, or neither (the columns' names say the feet, or are plates:
     :func:`gaitfd.io.force_table.load_forces`); plate_feet: 0-based plates per foot (C3D) or
     None (default order r, l); treadmill_speed_mps None = auto, 0 = overground; window_start_s /
-    window_end_s s or None = auto; lowpass_hz Hz.
+    window_end_s s or None = auto; lowpass_hz Hz; hold_stance_feet: adjust the motion so that loaded feet do not slide.
     """
 
     path: Path
@@ -111,6 +112,7 @@ class TrialSpec:
     window_start_s: float | None
     window_end_s: float | None
     lowpass_hz: float
+    hold_stance_feet: bool
     reference_ik: Path | None
     reference_id: Path | None
     calibration_feet: Path | None
@@ -189,6 +191,7 @@ def load_trial_spec(path: str | os.PathLike) -> TrialSpec:
     lowpass = c.number(table(doc, "filter"), "lowpass_hz", "filter.lowpass_hz", 6.0)
     if lowpass <= 0:
         raise c.err("filter.lowpass_hz", f"must be > 0 Hz, got {lowpass:g}")
+    hold = c.boolean(table(doc, "filter"), "hold_stance_feet", "filter.hold_stance_feet", False)
     ref, cal = table(doc, "reference"), table(doc, "calibration")
     return TrialSpec(
         path=path, name=name, mass_kg=mass, height_m=height, sex=sex,
@@ -196,7 +199,7 @@ def load_trial_spec(path: str | os.PathLike) -> TrialSpec:
         marker_map_path=map_path, vertical_axis=vertical_axis,
         forces_file=forces_file, external_loads=external_loads, force_columns=columns,
         plate_feet=plates, treadmill_speed_mps=speed, window_start_s=start, window_end_s=end,
-        lowpass_hz=lowpass,
+        lowpass_hz=lowpass, hold_stance_feet=hold,
         reference_ik=c.file(ref, "ik", "reference.ik", suffixes=(".mot", ".sto")),
         reference_id=c.file(ref, "id", "reference.id", suffixes=(".mot", ".sto")),
         calibration_feet=c.file(cal, "feet", "calibration.feet", suffixes=(".toml",)),

@@ -147,11 +147,20 @@ def points_world(model: Model, z, seg, local) -> np.ndarray:
     return out
 
 
+def com_trajectory(model: Model, Z) -> np.ndarray:
+    """(n, 2) m the whole body's centre of mass for every row of Z (n, ndof)."""
+    Z = np.atleast_2d(np.asarray(Z, dtype=np.float64))
+    theta, origin, _, _ = frame_trajectory(model, Z, np.zeros_like(Z))
+    c, s = np.cos(theta), np.sin(theta)
+    px, py = model.com[:, 0], model.com[:, 1]
+    x = origin[:, :, 0] + c * px - s * py
+    y = origin[:, :, 1] + s * px + c * py
+    return np.column_stack([x @ model.mass, y @ model.mass]) / model.total_mass
+
+
 def com_height(model: Model, Z) -> np.ndarray:
     """(n,) m the whole body's centre-of-mass height for every row of Z (n, ndof)."""
-    seg = np.arange(model.nseg)
-    return np.array([points_world(model, z, seg, model.com)[:, 1] @ model.mass for z in np.asarray(Z, float)]) \
-        / model.total_mass
+    return com_trajectory(model, Z)[:, 1]
 
 
 def model_points(model: Model, z) -> np.ndarray:

@@ -31,6 +31,7 @@ def write_ik(path: Path, subject: Subject) -> Path:
                      name="gaitfd_ik", in_degrees=True, units="x, y in m (overground frame, ground at y = 0); angles in deg",
                      comments=[f"trial={subject.trial.spec.name}",
                                f"lowpass_hz={subject.trial.spec.lowpass_hz}",
+                               f"hold_stance_feet={str(subject.trial.spec.hold_stance_feet).lower()}",
                                f"belt_speed_mps={subject.belt_speed_mps:.6f}",
                                "angles: counter-clockwise seen from the right (hip flexion +, knee flexion -, ankle dorsiflexion +)"])
 

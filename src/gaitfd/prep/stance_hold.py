@@ -1,0 +1,154 @@
+"""Stance feet that stand still: the captured motion adjusted so that a loaded foot does not slide
+(beyond the paper; in the manner of RRA, which adjusts the kinematics for the dynamics).
+
+Along the captured motion the loaded feet slide 10–40 mm per stance on the model's rigid feet (the
+markers sit on shoes and skin, and the shoe bends); a simulation that tracks that motion slides as
+much, and its friction then pushes where the plates do not. Before the reference's spline is made,
+the low-passed coordinates z (n, 14) at the marker times t get a smooth correction δz(t), a cubic
+B-spline per coordinate with knots every KNOT_S, the least-squares solution of
+
+    ∫ Σ_feet (w_f v_f / SLIP_MPS)² + Σ_j [(δz_j / SIZE_j)² + (δz̈_j / ACC_j)²] dt
+
+v_f (m/s): the horizontal velocity of the foot's material point at ground level, v_ox + ω o_y, the
+same for every point at y = 0 of the rigid foot, so it needs neither the soles nor the centre of
+pressure; w_f: the plates' load on the foot, 0 below LOAD_FROM of body weight, 1 from LOAD_FULL
+(linear between). SIZE_j: SIZE_X_M and SIZE_Y_M for the base's x and y, SIZE_RAD for the angles; ACC_j: ACC_MPS2,
+ACC_RADPS2; and Σ_feet ∫ (δy_heel / FOOT_Y_M)² + (δy_toe / FOOT_Y_M)² dt, so that the heels and toes
+keep their heights (which decide the contacts) while the feet stop sliding; and the change of inverse
+dynamics' base residuals, δr ≈ M[:3] δz̈ (M the mass matrix), per BASE_FORCE_MPS2 × body mass for
+the forces and BASE_MOMENT_NM for the trunk moment, so that the plates' forces still carry the
+motion. Gauss–Newton (ITERATIONS), v_f linearised by finite differences (exact in ż, in
+which it is linear), the normal equations sparse. On the shipped trial the correction is at most
+1.8 mm (x) / 2.1 mm (y) / 1.0° (the right hip) and removes the loaded feet's ground-level slide
+(76 / 52 mm over the trial → 2 / 1 mm).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import sparse
+from scipy.interpolate import BSpline
+from scipy.sparse.linalg import spsolve
+
+from ..contact.foot import heel_toe_line
+from ..dynamics.matrix_r import mass_matrix
+from ..model.kinematics import frame_trajectory
+
+KNOT_S = 0.04           # s between the correction's knots
+SLIP_MPS = 1.6e-3       # m/s: the slide velocity that costs as much as SIZE or ACC
+SIZE_X_M, SIZE_Y_M, SIZE_RAD = 0.01, 0.002, np.radians(1.0)   # the base's height moves little: it sets the soles' load
+ACC_MPS2, ACC_RADPS2 = 0.5, 2.0
+FOOT_Y_M = 0.001        # the heels' and toes' heights move little: they set the contacts
+BASE_FORCE_MPS2 = 0.1   # × body mass: the base residual forces of inverse dynamics move little
+BASE_MOMENT_NM = 3.0    # and its trunk moment: the plates' forces must still carry the motion
+LOAD_FROM, LOAD_FULL = 0.05, 0.10   # of body weight: the foot's weight ramps from 0 to 1
+ITERATIONS = 3
+FD_STEP = 1e-6
+
+
+def ground_velocity(model, z, zd, seg: int) -> np.ndarray:
+    """(n,) m/s the horizontal velocity of segment ``seg``'s material point at ground level (y = 0)
+    along z, zd (n, ndof)."""
+    _, origin, omega, vorigin = frame_trajectory(model, z, zd)
+    return vorigin[:, seg, 0] + omega[:, seg] * origin[:, seg, 1]
+
+
+def point_heights(model, z, seg: int, p) -> np.ndarray:
+    """(n,) m the height of segment ``seg``'s point p (2,) m (segment frame) along z (n, ndof)."""
+    theta, origin, _, _ = frame_trajectory(model, z, np.zeros_like(z))
+    th = theta[:, seg]
+    return origin[:, seg, 1] + np.sin(th) * p[0] + np.cos(th) * p[1]
+
+
+def load_weights(t, forces, bw: float) -> dict[str, np.ndarray]:
+    """{foot: (n,) 0–1} how much each foot's slide counts at times t (s): its plates' vertical force
+    (``PreparedForces``, NaN read as 0) ramped from LOAD_FROM to LOAD_FULL of body weight ``bw`` N."""
+    out = {}
+    for f in forces.feet:
+        fy = np.interp(t, forces.time, np.nan_to_num(forces.feet[f][:, 1]), left=0.0, right=0.0)
+        out[f] = np.clip((fy / bw - LOAD_FROM) / (LOAD_FULL - LOAD_FROM), 0.0, 1.0)
+    return out
+
+
+def _basis(t: np.ndarray):
+    inner = np.linspace(t[0], t[-1], max(2, int(round((t[-1] - t[0]) / KNOT_S)) + 1))
+    knots = np.r_[[inner[0]] * 3, inner, [inner[-1]] * 3]
+    nb = len(knots) - 4
+    bs = BSpline(knots, np.eye(nb), 3)
+    return tuple(sparse.csr_matrix(b(t)) for b in (bs, bs.derivative(), bs.derivative(2)))
+
+
+def _slide(model, z, zd, weights: dict, dt) -> dict:
+    """{foot: m} ∫ |v_f| dt where the foot is fully loaded."""
+    return {f: float(np.sum(np.abs(ground_velocity(model, z, zd, model.feet[f])) * (w >= 1.0) * dt))
+            for f, w in weights.items()}
+
+
+def hold_stance_feet(model, t: np.ndarray, z: np.ndarray, zd: np.ndarray, forces) -> tuple[np.ndarray, dict]:
+    """(z + δz (n, ndof), report) for the motion z, zd (n, ndof) at t (n,) s; see the module.
+    forces: the trial's ``PreparedForces`` (the plates' loads, overground frame). The report gives
+    the correction's largest and RMS size per coordinate (m or rad) and the loaded feet's
+    ground-level slide (m, :func:`_slide`) before and after."""
+    t = np.asarray(t, dtype=float)
+    n, nd = z.shape
+    weights = load_weights(t, forces, model.total_mass * model.gravity)
+    dt = np.gradient(t)
+    B, Bd, Bdd = _basis(t)
+    nb = B.shape[1]
+    size = np.full(nd, SIZE_RAD)
+    acc = np.full(nd, ACC_RADPS2)
+    size[:2], acc[:2] = (SIZE_X_M, SIZE_Y_M), ACC_MPS2
+    W = sparse.diags(dt)
+    reg = sparse.block_diag([(B.T @ W @ B) / s ** 2 + (Bdd.T @ W @ Bdd) / a ** 2 for s, a in zip(size, acc)],
+                            format="csr")
+    # the heels' and toes' heights, linear enough in δz over millimetres: rows fixed at z
+    held = []
+    for f in weights:
+        seg = model.feet[f]
+        for p in heel_toe_line(model, f):
+            h0 = point_heights(model, z, seg, p)
+            cols = []
+            for j in range(nd):
+                e = np.zeros(nd)
+                e[j] = FD_STEP
+                cols.append(sparse.diags((point_heights(model, z + e, seg, p) - h0) / FD_STEP) @ B)
+            held.append(sparse.diags(np.sqrt(dt) / FOOT_Y_M) @ sparse.hstack(cols, format="csr"))
+    # inverse dynamics' base residuals (forces, trunk moment), δr ≈ M[:3] δz̈ (M the mass matrix,
+    # slowly varying), so that the plates' forces still carry the motion
+    M3 = np.array([mass_matrix(model, zi)[:3] for zi in z])
+    for a, scale in enumerate((BASE_FORCE_MPS2 * model.total_mass,) * 2 + (BASE_MOMENT_NM,)):
+        A = sparse.hstack([sparse.diags(M3[:, a, j]) @ Bdd for j in range(nd)], format="csr")
+        held.append(sparse.diags(np.sqrt(dt) / scale) @ A)
+    reg = reg + sum(H.T @ H for H in held)
+    c = np.zeros(nb * nd)
+    for _ in range(ITERATIONS):
+        C = c.reshape(nd, nb).T
+        zc, zdc = z + B @ C, zd + Bd @ C
+        normal, rhs = reg.copy(), -(reg @ c)
+        for f, w in weights.items():
+            if not w.any():
+                continue
+            seg = model.feet[f]
+            v0 = ground_velocity(model, zc, zdc, seg)
+            cols = []
+            for j in range(nd):
+                e = np.zeros(nd)
+                e[j] = FD_STEP
+                jz = (ground_velocity(model, zc + e, zdc, seg) - v0) / FD_STEP
+                jzd = (ground_velocity(model, zc, zdc + e, seg) - v0) / FD_STEP
+                cols.append(sparse.diags(jz) @ B + sparse.diags(jzd) @ Bd)
+            scale = w * np.sqrt(dt) / SLIP_MPS
+            M = sparse.diags(scale) @ sparse.hstack(cols, format="csr")
+            normal = normal + M.T @ M
+            rhs = rhs - M.T @ (scale * v0)
+        c = c + spsolve(sparse.csc_matrix(normal), rhs)
+    dz = B @ c.reshape(nd, nb).T
+    dzd = Bd @ c.reshape(nd, nb).T
+    names = model.coord_names
+    report = {
+        "max_abs": {k: float(v) for k, v in zip(names, np.abs(dz).max(axis=0))},
+        "rms": {k: float(v) for k, v in zip(names, np.sqrt(np.mean(dz ** 2, axis=0)))},
+        "units": "m for x and y, rad for the angles",
+        "loaded_slide_m": {"before": _slide(model, z, zd, weights, dt), "after": _slide(model, z + dz, zd + dzd, weights, dt)},
+    }
+    return z + dz, report
