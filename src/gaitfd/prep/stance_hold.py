@@ -7,20 +7,22 @@ much, and its friction then pushes where the plates do not. Before the reference
 the low-passed coordinates z (n, 14) at the marker times t get a smooth correction δz(t), a cubic
 B-spline per coordinate with knots every KNOT_S, the least-squares solution of
 
-    ∫ Σ_feet (w_f v_f / SLIP_MPS)² + Σ_j [(δz_j / SIZE_j)² + (δz̈_j / ACC_j)²] dt
+    ∫ [ Σ_feet (w_f v_f / SLIP_MPS)²                         the loaded feet's slide
+      + Σ_j (δz_j / SIZE_j)² + (δz̈_j / ACC_j)²               a small, smooth correction
+      + Σ_feet (δy_heel / FOOT_Y_M)² + (δy_toe / FOOT_Y_M)²   heels and toes at their heights
+      + (|δr_force| / (BASE_FORCE_MPS2 · mass))² + (δr_moment / BASE_MOMENT_NM)² ] dt
 
 v_f (m/s): the horizontal velocity of the foot's material point at ground level, v_ox + ω o_y, the
 same for every point at y = 0 of the rigid foot, so it needs neither the soles nor the centre of
-pressure; w_f: the plates' load on the foot, 0 below LOAD_FROM of body weight, 1 from LOAD_FULL
-(linear between). SIZE_j: SIZE_X_M and SIZE_Y_M for the base's x and y, SIZE_RAD for the angles; ACC_j: ACC_MPS2,
-ACC_RADPS2; and Σ_feet ∫ (δy_heel / FOOT_Y_M)² + (δy_toe / FOOT_Y_M)² dt, so that the heels and toes
-keep their heights (which decide the contacts) while the feet stop sliding; and the change of inverse
-dynamics' base residuals, δr ≈ M[:3] δz̈ (M the mass matrix), per BASE_FORCE_MPS2 × body mass for
-the forces and BASE_MOMENT_NM for the trunk moment, so that the plates' forces still carry the
-motion. Gauss–Newton (ITERATIONS), v_f linearised by finite differences (exact in ż, in
-which it is linear), the normal equations sparse. On the shipped trial the correction is at most
-1.8 mm (x) / 2.1 mm (y) / 1.0° (the right hip) and removes the loaded feet's ground-level slide
-(76 / 52 mm over the trial → 2 / 1 mm).
+pressure; w_f: the plates' load on the foot, 0 below LOAD_FROM of body weight, 1 from LOAD_FULL.
+SIZE_j: SIZE_X_M, SIZE_Y_M for the base's x and y, SIZE_RAD for the angles; ACC_j: ACC_MPS2 and
+ACC_RADPS2. The heels' and toes' heights decide the contacts; δr ≈ M[:3] δz̈ (M the mass matrix)
+is the change of inverse dynamics' base residuals, so that the plates' forces still carry the
+motion. Gauss–Newton (ITERATIONS), v_f linearised by finite differences (exact in ż, in which it
+is linear), the normal equations sparse. On the shipped trial the correction is at most 6.8 mm (x)
+/ 2.9 mm (y) / 1.4° (the right knee) and cuts the loaded feet's ground-level slide from 76 / 52 mm
+over the trial to 3 / 2 mm. Opt-in (``[filter] hold_stance_feet``): on the overground corpus walks
+it costs the vertical reactions (README, "Stance feet held").
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from ..model.kinematics import frame_trajectory
 
 KNOT_S = 0.04           # s between the correction's knots
 SLIP_MPS = 1.6e-3       # m/s: the slide velocity that costs as much as SIZE or ACC
-SIZE_X_M, SIZE_Y_M, SIZE_RAD = 0.01, 0.002, np.radians(1.0)   # the base's height moves little: it sets the soles' load
+SIZE_X_M, SIZE_Y_M, SIZE_RAD = 0.01, 0.002, np.radians(1.0)   # the base's height sets the soles' load
 ACC_MPS2, ACC_RADPS2 = 0.5, 2.0
 FOOT_Y_M = 0.001        # the heels' and toes' heights move little: they set the contacts
 BASE_FORCE_MPS2 = 0.1   # × body mass: the base residual forces of inverse dynamics move little
@@ -78,6 +80,18 @@ def _basis(t: np.ndarray):
     return tuple(sparse.csr_matrix(b(t)) for b in (bs, bs.derivative(), bs.derivative(2)))
 
 
+def _linear_rows(fn, q: np.ndarray, basis) -> sparse.csr_matrix:
+    """(n, nb·nd) fn's (n,) linearisation in q (n, nd) by finite differences, each coordinate's
+    derivative times the basis (n, nb), side by side (the unknowns ordered by coordinate)."""
+    f0 = fn(q)
+    cols = []
+    for j in range(q.shape[1]):
+        e = np.zeros(q.shape[1])
+        e[j] = FD_STEP
+        cols.append(sparse.diags((fn(q + e) - f0) / FD_STEP) @ basis)
+    return sparse.hstack(cols, format="csr")
+
+
 def _slide(model, z, zd, weights: dict, dt) -> dict:
     """{foot: m} ∫ |v_f| dt where the foot is fully loaded."""
     return {f: float(np.sum(np.abs(ground_velocity(model, z, zd, model.feet[f])) * (w >= 1.0) * dt))
@@ -90,7 +104,7 @@ def hold_stance_feet(model, t: np.ndarray, z: np.ndarray, zd: np.ndarray, forces
     the correction's largest and RMS size per coordinate (m or rad) and the loaded feet's
     ground-level slide (m, :func:`_slide`) before and after."""
     t = np.asarray(t, dtype=float)
-    n, nd = z.shape
+    nd = z.shape[1]
     weights = load_weights(t, forces, model.total_mass * model.gravity)
     dt = np.gradient(t)
     B, Bd, Bdd = _basis(t)
@@ -102,24 +116,16 @@ def hold_stance_feet(model, t: np.ndarray, z: np.ndarray, zd: np.ndarray, forces
     reg = sparse.block_diag([(B.T @ W @ B) / s ** 2 + (Bdd.T @ W @ Bdd) / a ** 2 for s, a in zip(size, acc)],
                             format="csr")
     # the heels' and toes' heights, linear enough in δz over millimetres: rows fixed at z
-    held = []
-    for f in weights:
-        seg = model.feet[f]
-        for p in heel_toe_line(model, f):
-            h0 = point_heights(model, z, seg, p)
-            cols = []
-            for j in range(nd):
-                e = np.zeros(nd)
-                e[j] = FD_STEP
-                cols.append(sparse.diags((point_heights(model, z + e, seg, p) - h0) / FD_STEP) @ B)
-            held.append(sparse.diags(np.sqrt(dt) / FOOT_Y_M) @ sparse.hstack(cols, format="csr"))
+    fixed = [sparse.diags(np.sqrt(dt) / FOOT_Y_M)
+             @ _linear_rows(lambda q, seg=model.feet[f], p=p: point_heights(model, q, seg, p), z, B)
+             for f in weights for p in heel_toe_line(model, f)]
     # inverse dynamics' base residuals (forces, trunk moment), δr ≈ M[:3] δz̈ (M the mass matrix,
     # slowly varying), so that the plates' forces still carry the motion
     M3 = np.array([mass_matrix(model, zi)[:3] for zi in z])
     for a, scale in enumerate((BASE_FORCE_MPS2 * model.total_mass,) * 2 + (BASE_MOMENT_NM,)):
         A = sparse.hstack([sparse.diags(M3[:, a, j]) @ Bdd for j in range(nd)], format="csr")
-        held.append(sparse.diags(np.sqrt(dt) / scale) @ A)
-    reg = reg + sum(H.T @ H for H in held)
+        fixed.append(sparse.diags(np.sqrt(dt) / scale) @ A)
+    reg = reg + sum(H.T @ H for H in fixed)
     c = np.zeros(nb * nd)
     for _ in range(ITERATIONS):
         C = c.reshape(nd, nb).T
@@ -130,15 +136,10 @@ def hold_stance_feet(model, t: np.ndarray, z: np.ndarray, zd: np.ndarray, forces
                 continue
             seg = model.feet[f]
             v0 = ground_velocity(model, zc, zdc, seg)
-            cols = []
-            for j in range(nd):
-                e = np.zeros(nd)
-                e[j] = FD_STEP
-                jz = (ground_velocity(model, zc + e, zdc, seg) - v0) / FD_STEP
-                jzd = (ground_velocity(model, zc, zdc + e, seg) - v0) / FD_STEP
-                cols.append(sparse.diags(jz) @ B + sparse.diags(jzd) @ Bd)
+            J = (_linear_rows(lambda q: ground_velocity(model, q, zdc, seg), zc, B)
+                 + _linear_rows(lambda qd: ground_velocity(model, zc, qd, seg), zdc, Bd))
             scale = w * np.sqrt(dt) / SLIP_MPS
-            M = sparse.diags(scale) @ sparse.hstack(cols, format="csr")
+            M = sparse.diags(scale) @ J
             normal = normal + M.T @ M
             rhs = rhs - M.T @ (scale * v0)
         c = c + spsolve(sparse.csc_matrix(normal), rhs)
@@ -149,6 +150,7 @@ def hold_stance_feet(model, t: np.ndarray, z: np.ndarray, zd: np.ndarray, forces
         "max_abs": {k: float(v) for k, v in zip(names, np.abs(dz).max(axis=0))},
         "rms": {k: float(v) for k, v in zip(names, np.sqrt(np.mean(dz ** 2, axis=0)))},
         "units": "m for x and y, rad for the angles",
-        "loaded_slide_m": {"before": _slide(model, z, zd, weights, dt), "after": _slide(model, z + dz, zd + dzd, weights, dt)},
+        "loaded_slide_m": {"before": _slide(model, z, zd, weights, dt),
+                           "after": _slide(model, z + dz, zd + dzd, weights, dt)},
     }
     return z + dz, report
