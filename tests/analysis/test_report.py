@@ -13,7 +13,7 @@ import pytest
 
 from gaitfd.analysis import figures as F
 from gaitfd.analysis.animation import stick_gif
-from gaitfd.analysis.report import write_report
+from gaitfd.analysis.report import render_report, write_report
 from gaitfd.analysis.report_format import label, number, qty
 
 ANGLES = {"trunk": 0.25, "r_hip": 1.75, "r_knee": 0.5, "l_ankle": 2.9}
@@ -107,6 +107,12 @@ def test_report_reads_like_a_results_section(tmp_path, figure_files):
     assert "Case 3 failed at 1.03 s: hip below 0.4 m" in text and 'class="fail"' in text
     assert "0.618–1.852 s (1.234 s)" in text and "from a right heel strike to the next" in text
     assert "belt speed 1.12 m/s (treadmill motion made overground)" in text
+    assert "stance feet held" not in text
+    held = {**SUMMARY, "inputs": {"stance_hold": {"max_abs": {"x": 0.0068, "y": 0.0029, "r_knee": 0.0244, "l_hip": 0.02},
+                                                  "loaded_slide_m": {"before": {"r": 0.076, "l": 0.052},
+                                                                     "after": {"r": 0.003, "l": 0.002}}}}}
+    assert ("stance feet held: the motion moved by at most 6.8 mm (x), 2.9 mm (y), 1.4°; the loaded feet slide "
+            "76 / 52 → 3 / 2 mm (r / l)") in render_report("t", held)
     # the headline: cm, % BW, "none", speed; the paper's Table 3 beside it
     head = text[text.index("analysis: headline"): text.index("Base body")]
     for cell in (">1.37 cm<", ">0.827 cm<", ">48.2 cm<", ">10.7 cm<", ">3.82 cm<", ">1.55 cm<",

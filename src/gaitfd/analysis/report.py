@@ -10,6 +10,7 @@ comes from the run goes through ``html.escape``.
 from __future__ import annotations
 
 import datetime as _dt
+import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -235,6 +236,14 @@ def _window(summary: Mapping) -> str:
         parts.append("overground")
     if summary.get("body_mass_kg") is not None:
         parts.append(f"body mass {qty(summary['body_mass_kg'], 'kg')}")
+    hold = get(summary, "inputs", "stance_hold")
+    if hold:
+        mx, slide = hold["max_abs"], hold["loaded_slide_m"]
+        angle = max((v for k, v in mx.items() if k not in ("x", "y")), default=0.0)
+        mm = {w: " / ".join(f"{1000 * slide[w][f]:.0f}" for f in ("r", "l")) for w in ("before", "after")}
+        parts.append(f"stance feet held: the motion moved by at most {1000 * mx['x']:.1f} mm (x), "
+                     f"{1000 * mx['y']:.1f} mm (y), {math.degrees(angle):.1f}°; the loaded feet slide "
+                     f"{mm['before']} → {mm['after']} mm (r / l)")
     return '<div class="window">' + " · ".join([parts[0]] + [e(p) for p in parts[1:]]) + "</div>"
 
 
