@@ -30,7 +30,7 @@ Schema (every key optional unless marked *required*; paths are relative to the t
     end_s = "auto"
     [filter]
     lowpass_hz = 6.0                 # marker low-pass cut-off, Hz
-    hold_stance_feet = false         # true: adjust the motion so that loaded feet do not slide (prep.stance_hold)
+    hold_stance_feet = false         # true: the motion adjusted so that loaded feet do not slide
     [reference]
     ik = "ik.mot"                    # OpenSim results for comparison plots
     id = "id.sto"
@@ -91,7 +91,8 @@ class TrialSpec:
     external_loads / force_columns, or neither (the columns' names say the feet, or are plates:
     :func:`gaitfd.io.force_table.load_forces`); plate_feet: 0-based plates per foot (C3D) or
     None (default order r, l); treadmill_speed_mps None = auto, 0 = overground; window_start_s /
-    window_end_s s or None = auto; lowpass_hz Hz; hold_stance_feet: adjust the motion so that loaded feet do not slide.
+    window_end_s s or None = auto; lowpass_hz Hz; hold_stance_feet: adjust the motion so that
+    loaded feet do not slide (``gaitfd.prep.stance_hold``).
     """
 
     path: Path
