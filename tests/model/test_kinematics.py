@@ -3,8 +3,8 @@ import pytest
 
 from gaitfd.model.human import generic_human, standing_state
 from gaitfd.model.kinematics import (
-    com_height, com_trajectory, frames, model_points, point_jacobian, point_jdot_zd, point_velocity,
-    points_world,
+    com_height, com_trajectory, frame_trajectory, frames, ground_velocity, model_points, point_jacobian,
+    point_jdot_zd, point_velocity, points_trajectory, points_world,
 )
 
 MODEL = generic_human()
@@ -77,3 +77,17 @@ def test_centre_of_mass_is_the_mass_weighted_mean_of_the_segments_centres():
     # standing upright the centre of mass is over the feet, about 55 % of the height up
     h = model_points(m, standing_state(m))[:, 1].max()
     assert 0.5 * h < com_height(m, standing_state(m)[None, :])[0] < 0.62 * h
+
+
+def test_ground_velocity_is_the_velocity_of_the_segment_s_point_at_ground_level():
+    z, zd = random_state(7)
+    _, origin, omega, vorigin = frame_trajectory(MODEL, z[None], zd[None])
+    theta, o = frames(MODEL, z)
+    for seg in (6, 11):
+        for x in (-0.3, 0.0, 0.4):                     # any point at y = 0 moves alike along x
+            c, s = np.cos(theta[seg]), np.sin(theta[seg])
+            d = np.array([x, 0.0]) - o[seg]
+            local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+            assert ground_velocity(origin, omega, vorigin)[0, seg] == pytest.approx(
+                point_velocity(MODEL, z, zd, seg, local)[0], abs=1e-12)
+    assert points_trajectory(MODEL, z, [11], [local])[0, 0].tolist() == pytest.approx([0.4, 0.0], abs=1e-12)

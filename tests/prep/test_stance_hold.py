@@ -13,7 +13,7 @@ from gaitfd.inverse import run_inverse
 from gaitfd.io.trial import load_trial, load_trial_spec
 from gaitfd.prep.prepare import PreparedForces
 from gaitfd.prep.signal import lowpass
-from gaitfd.prep.stance_hold import ground_velocity, hold_stance_feet
+from gaitfd.prep.stance_hold import hold_stance_feet, slide_velocity
 from gaitfd.subject import prepare_subject
 
 
@@ -40,7 +40,7 @@ def _loaded_slide(subject, h=1e-3):
     out = {}
     for f in ("r", "l"):
         fy = np.interp(t, subject.forces.time, np.nan_to_num(subject.forces.feet[f][:, 1]))
-        out[f] = float(np.sum(np.abs(ground_velocity(m, z, zd, m.feet[f])) * (fy > 0.1 * bw)) * h)
+        out[f] = float(np.sum(np.abs(slide_velocity(m, z, zd, m.feet[f])) * (fy > 0.1 * bw)) * h)
     return out
 
 

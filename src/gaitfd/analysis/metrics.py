@@ -76,7 +76,7 @@ def stance_slip(model, t, z, zd, wrench, feet=None, min_fraction: float = 0.1) -
     does). With ``feet`` that have toes, a CoP ahead of the hinge is the toe's material point."""
     from ..contact.foot import feet_arrays
     from ..contact.toe import _toe_frame
-    from ..model.kinematics import frame_trajectory
+    from ..model.kinematics import frame_trajectory, ground_velocity
 
     bw = model.total_mass * model.gravity
     theta, origin, omega, vorigin = frame_trajectory(model, z, zd)
@@ -86,8 +86,7 @@ def stance_slip(model, t, z, zd, wrench, feet=None, min_fraction: float = 0.1) -
     for k, f in enumerate(("r", "l")):
         seg = model.feet[f]
         loaded = wrench[:, k, 1] > min_fraction * bw
-        # v_x of the point (px, 0): v_o + ω × (p − o), whose x part does not depend on px
-        vx = vorigin[:, seg, 0] + omega[:, seg] * origin[:, seg, 1]
+        vx = ground_velocity(origin, omega, vorigin)[:, seg]   # of any point at y = 0
         if fa is not None and fa.toe[k, 1, 0] > 0:
             for i in np.flatnonzero(loaded):
                 r = _toe_frame(fa.hinge[k], *origin[i, seg], theta[i, seg], *vorigin[i, seg], omega[i, seg])

@@ -147,15 +147,28 @@ def points_world(model: Model, z, seg, local) -> np.ndarray:
     return out
 
 
-def com_trajectory(model: Model, Z) -> np.ndarray:
-    """(n, 2) m the whole body's centre of mass for every row of Z (n, ndof)."""
+def points_trajectory(model: Model, Z, seg, local) -> np.ndarray:
+    """(n, k, 2) m the local points ``local`` (k, 2) of segments ``seg`` (k,) in the world, for every
+    row of Z (n, ndof)."""
     Z = np.atleast_2d(np.asarray(Z, dtype=np.float64))
     theta, origin, _, _ = frame_trajectory(model, Z, np.zeros_like(Z))
-    c, s = np.cos(theta), np.sin(theta)
-    px, py = model.com[:, 0], model.com[:, 1]
-    x = origin[:, :, 0] + c * px - s * py
-    y = origin[:, :, 1] + s * px + c * py
-    return np.column_stack([x @ model.mass, y @ model.mass]) / model.total_mass
+    seg, local = np.asarray(seg, dtype=np.int64), np.asarray(local, dtype=np.float64)
+    c, s = np.cos(theta[:, seg]), np.sin(theta[:, seg])
+    x = origin[:, seg, 0] + c * local[:, 0] - s * local[:, 1]
+    y = origin[:, seg, 1] + s * local[:, 0] + c * local[:, 1]
+    return np.stack([x, y], axis=-1)
+
+
+def ground_velocity(origin, omega, vorigin) -> np.ndarray:
+    """(n, nseg) m/s each segment's horizontal velocity at ground level (of its material point at
+    y = 0: v_ox + ω o_y, the same for every such point) from ``frame_trajectory``'s arrays."""
+    return vorigin[..., 0] + omega * origin[..., 1]
+
+
+def com_trajectory(model: Model, Z) -> np.ndarray:
+    """(n, 2) m the whole body's centre of mass for every row of Z (n, ndof)."""
+    p = points_trajectory(model, Z, np.arange(model.nseg), model.com)
+    return np.einsum("nkd,k->nd", p, model.mass) / model.total_mass
 
 
 def com_height(model: Model, Z) -> np.ndarray:

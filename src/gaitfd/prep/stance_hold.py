@@ -34,7 +34,7 @@ from scipy.sparse.linalg import spsolve
 
 from ..contact.foot import heel_toe_line
 from ..dynamics.matrix_r import mass_matrix
-from ..model.kinematics import frame_trajectory
+from ..model.kinematics import frame_trajectory, ground_velocity, points_trajectory
 
 KNOT_S = 0.04           # s between the correction's knots
 SLIP_MPS = 1.6e-3       # m/s: the slide velocity that costs as much as SIZE or ACC
@@ -48,18 +48,15 @@ ITERATIONS = 3
 FD_STEP = 1e-6
 
 
-def ground_velocity(model, z, zd, seg: int) -> np.ndarray:
-    """(n,) m/s the horizontal velocity of segment ``seg``'s material point at ground level (y = 0)
-    along z, zd (n, ndof)."""
-    _, origin, omega, vorigin = frame_trajectory(model, z, zd)
-    return vorigin[:, seg, 0] + omega[:, seg] * origin[:, seg, 1]
+def slide_velocity(model, z, zd, seg: int) -> np.ndarray:
+    """(n,) m/s segment ``seg``'s horizontal velocity at ground level along z, zd (n, ndof)
+    (``model.kinematics.ground_velocity``)."""
+    return ground_velocity(*frame_trajectory(model, z, zd)[1:])[:, seg]
 
 
 def point_heights(model, z, seg: int, p) -> np.ndarray:
     """(n,) m the height of segment ``seg``'s point p (2,) m (segment frame) along z (n, ndof)."""
-    theta, origin, _, _ = frame_trajectory(model, z, np.zeros_like(z))
-    th = theta[:, seg]
-    return origin[:, seg, 1] + np.sin(th) * p[0] + np.cos(th) * p[1]
+    return points_trajectory(model, z, [seg], [p])[:, 0, 1]
 
 
 def load_weights(t, forces, bw: float) -> dict[str, np.ndarray]:
@@ -94,7 +91,7 @@ def _linear_rows(fn, q: np.ndarray, basis) -> sparse.csr_matrix:
 
 def _slide(model, z, zd, weights: dict, dt) -> dict:
     """{foot: m} ∫ |v_f| dt where the foot is fully loaded."""
-    return {f: float(np.sum(np.abs(ground_velocity(model, z, zd, model.feet[f])) * (w >= 1.0) * dt))
+    return {f: float(np.sum(np.abs(slide_velocity(model, z, zd, model.feet[f])) * (w >= 1.0) * dt))
             for f, w in weights.items()}
 
 
@@ -135,9 +132,9 @@ def hold_stance_feet(model, t: np.ndarray, z: np.ndarray, zd: np.ndarray, forces
             if not w.any():
                 continue
             seg = model.feet[f]
-            v0 = ground_velocity(model, zc, zdc, seg)
-            J = (_linear_rows(lambda q: ground_velocity(model, q, zdc, seg), zc, B)
-                 + _linear_rows(lambda qd: ground_velocity(model, zc, qd, seg), zdc, Bd))
+            v0 = slide_velocity(model, zc, zdc, seg)
+            J = (_linear_rows(lambda q: slide_velocity(model, q, zdc, seg), zc, B)
+                 + _linear_rows(lambda qd: slide_velocity(model, zc, qd, seg), zdc, Bd))
             scale = w * np.sqrt(dt) / SLIP_MPS
             M = sparse.diags(scale) @ J
             normal = normal + M.T @ M
