@@ -168,7 +168,8 @@ def ground_velocity(origin, omega, vorigin) -> np.ndarray:
 def com_trajectory(model: Model, Z) -> np.ndarray:
     """(n, 2) m the whole body's centre of mass for every row of Z (n, ndof)."""
     p = points_trajectory(model, Z, np.arange(model.nseg), model.com)
-    return np.einsum("nkd,k->nd", p, model.mass) / model.total_mass
+    x, y = (np.ascontiguousarray(p[..., d]) for d in (0, 1))
+    return np.column_stack([x @ model.mass, y @ model.mass]) / model.total_mass
 
 
 def com_height(model: Model, Z) -> np.ndarray:
